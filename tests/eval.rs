@@ -405,3 +405,68 @@ fn tvpr_eval_trains_on_kaist_by_default_and_writes_the_report() {
     assert!(out.join("report.md").is_file());
     assert!(out.join("retrievals").is_dir());
 }
+
+/// `select_style` tries every candidate code on the validation split, keeps the best by top-1
+/// recall and stores it beside the model, where the translator's default then finds it; a
+/// model without a style input is refused by name.
+#[cfg(feature = "onnx")]
+#[test]
+fn select_style_scores_every_candidate_and_stores_the_best_as_the_default() {
+    use thermal_vpr::eval::{select_style, StyleSearch, SELECTED_STYLE};
+    use thermal_vpr::preprocess::translator::{seeded_style, StyleBook, Translator};
+    use thermal_vpr::preprocess::{StyleChoice, TranslatorOptions};
+
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    write_world(tmp.path());
+    let data = Dataset::open(tmp.path()).unwrap();
+    let model = tmp.path().join("gen.onnx");
+    std::fs::copy(root.join("tests/models/munit_gray.onnx"), &model).unwrap();
+    let options = TranslatorOptions {
+        threads: 1,
+        ..Default::default()
+    };
+    let split = || {
+        Study::builder()
+            .dataset(&data)
+            .query("valley_evening")
+            .database(["valley_morning", "valley_afternoon"])
+            .vocabulary(VocabularySource::File(root.join("vocab/thermal-k10L5.tvv")))
+            .sample_m(1.0)
+            .threads(2)
+    };
+    let search = StyleSearch {
+        candidates: 3,
+        seed: 5,
+        ..StyleSearch::default()
+    };
+    let s = select_style(&model, split(), &search, &options, &NoStudyProgress).unwrap();
+    assert_eq!(s.queries, FRAMES);
+    let seeds: Vec<u64> = s.candidates.iter().map(|c| c.seed).collect();
+    assert_eq!(seeds, [5, 6, 7]);
+    for c in &s.candidates {
+        assert_eq!(c.code, seeded_style(c.seed, 8));
+        assert!((0.0..=1.0).contains(&c.top1), "{c:?}");
+        assert!(c.apce.is_some_and(|a| (0.0..=1.0).contains(&a)), "{c:?}");
+    }
+    let top = s.candidates.iter().map(|c| c.top1).fold(0.0, f64::max);
+    assert_eq!(s.best().top1, top);
+    assert!((0.0..=1.0).contains(&s.minmax_top1));
+
+    let path = s.default_styles_path();
+    assert_eq!(path, tmp.path().join("gen.styles.json"));
+    s.write_styles_file(&path).unwrap();
+    let book = StyleBook::load(&path).unwrap();
+    assert_eq!(book.default.as_deref(), Some(SELECTED_STYLE));
+    let t = Translator::load(&model, &StyleChoice::Default, &options).unwrap();
+    assert_eq!(t.style().unwrap(), s.best().code.as_slice());
+
+    let cyclegan = root.join("tests/models/cyclegan_gray.onnx");
+    let e = select_style(&cyclegan, split(), &search, &options, &NoStudyProgress).unwrap_err();
+    assert!(
+        matches!(e, thermal_vpr::Error::Model { .. })
+            && e.to_string().contains("cyclegan_gray.onnx")
+            && e.to_string().contains("no style input"),
+        "{e}"
+    );
+}

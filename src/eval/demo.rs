@@ -422,8 +422,10 @@ pub fn translator_rows(model: &Path) -> Result<Vec<StudyRow>> {
     }
 }
 
-/// The `*.onnx` files in `dir` and its subfolders (one level), sorted; empty when the folder
-/// is missing.
+/// The image-to-image `*.onnx` files in `dir` and its subfolders (one level), sorted; empty
+/// when the folder is missing. Style encoders that the training side exports beside a
+/// translator (`style_encoder*.onnx`: a frame in, a style code out) are not translators and
+/// are left out.
 pub fn find_models(dir: &Path) -> Vec<PathBuf> {
     let mut found = Vec::new();
     let list = |d: &Path| -> Vec<PathBuf> {
@@ -431,7 +433,13 @@ pub fn find_models(dir: &Path) -> Vec<PathBuf> {
             .map(|it| it.filter_map(|e| e.ok().map(|e| e.path())).collect())
             .unwrap_or_default()
     };
-    let is_model = |p: &Path| p.is_file() && p.extension().is_some_and(|e| e == "onnx");
+    let is_model = |p: &Path| {
+        p.is_file()
+            && p.extension().is_some_and(|e| e == "onnx")
+            && !p
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("style_encoder"))
+    };
     for entry in list(dir) {
         if is_model(&entry) {
             found.push(entry);
@@ -514,6 +522,7 @@ mod tests {
         std::fs::create_dir_all(dir.path().join("translator")).unwrap();
         std::fs::write(dir.path().join("translator/translator.onnx"), b"x").unwrap();
         std::fs::write(dir.path().join("cyclegan.onnx"), b"x").unwrap();
+        std::fs::write(dir.path().join("translator/style_encoder_day.onnx"), b"x").unwrap();
         std::fs::write(dir.path().join("notes.txt"), b"x").unwrap();
         let found = find_models(dir.path());
         assert_eq!(

@@ -17,6 +17,8 @@ pub mod result;
 pub mod retrievals;
 pub mod row;
 pub mod study;
+#[cfg(feature = "onnx")]
+pub mod style_selection;
 mod vocab_cache;
 
 pub use apce::{apce, Apce};
@@ -35,4 +37,8 @@ pub use row::{split_row_list, StudyRow};
 pub use study::{
     describe_orb, ExtractorChoice, Study, StudyBuilder, TrainingSet, VocabularySource,
     DEFAULT_SAMPLE_M, DEFAULT_TOP_N,
+};
+#[cfg(feature = "onnx")]
+pub use style_selection::{
+    select_style, StyleCandidate, StyleCriterion, StyleSearch, StyleSelection, SELECTED_STYLE,
 };

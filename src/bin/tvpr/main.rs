@@ -12,6 +12,8 @@ mod extract;
 mod index;
 mod preprocess;
 mod query;
+#[cfg(feature = "onnx")]
+mod select_style;
 mod synth;
 mod vocab;
 
@@ -47,6 +49,10 @@ enum Command {
     Demo(demo::Args),
     /// The Table 1 study: top-N recall, precision-recall and APCE per preprocessor.
     Eval(eval::Args),
+    /// Choose a MUNIT translator's style code on a validation split and store it beside the
+    /// model as its default.
+    #[cfg(feature = "onnx")]
+    SelectStyle(select_style::Args),
     /// Generate a synthetic thermal world and write it in the STheReO layout.
     Synth(synth::SynthArgs),
 }
@@ -63,6 +69,8 @@ fn main() -> ExitCode {
         Command::Query(args) => query::run(&args),
         Command::Demo(args) => demo::run(&args),
         Command::Eval(args) => eval::run(&args),
+        #[cfg(feature = "onnx")]
+        Command::SelectStyle(args) => select_style::run(&args),
         Command::Synth(args) => synth::run(&args),
     };
     match result {
