@@ -603,3 +603,12 @@ fn batches_threads_and_concurrent_use_agree() {
         assert_eq!(&h.join().unwrap(), want);
     }
 }
+
+/// The shipped translator (`data/models/translator/`, trained by `train/` on the synthetic
+/// world; see `data/models/README.md`) reproduces, through ONNX Runtime from Rust, the outputs
+/// PyTorch and Python's ONNX Runtime gave when it was exported.
+#[test]
+fn parity_with_python_onnxruntime_on_the_shipped_translator() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models/translator/reference");
+    assert_eq!(check_reference_dir(&dir), 1);
+}
