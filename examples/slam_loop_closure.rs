@@ -63,12 +63,19 @@ struct Keyframe {
 }
 
 /// What one strategy found on one stream.
-struct Score {
-    reported: usize,
-    correct: usize,
-    revisits: usize,
-    found: usize,
-    false_loops: Vec<(u64, u64, f64)>,
+pub struct Score {
+    /// The strategy.
+    pub strategy: &'static str,
+    /// Loops reported.
+    pub reported: usize,
+    /// Reported loops that are correct.
+    pub correct: usize,
+    /// Revisiting keyframes.
+    pub revisits: usize,
+    /// Revisiting keyframes with a correct loop.
+    pub found: usize,
+    /// The false loops: (query id, match id, distance).
+    pub false_loops: Vec<(u64, u64, f64)>,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -110,11 +117,13 @@ fn features(orb: &OrbExtractor, frame: &ThermalFrame) -> thermal_vpr::Result<Fea
     orb.extract(&Rescale::MinMax.apply(frame)?)
 }
 
-fn synthetic_route(
+/// Both strategies on the synthetic route with revisits (module docs), `length_m` metres of
+/// route; also used by `tests/loop_closure_synth_route.rs`.
+pub fn synthetic_route(
     vocabulary: &Arc<Vocabulary>,
     orb: &OrbExtractor,
     length_m: f64,
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<Vec<Score>, Box<dyn std::error::Error>> {
     let start = Instant::now();
     let mut params = WorldParams {
         length_m,
@@ -208,16 +217,17 @@ fn real_frames(
         &stream(&mut (0..100).step_by(2).chain((1..100).step_by(2))),
         REAL_FRAMES_APART,
         "frames",
-    )
+    )?;
+    Ok(())
 }
 
-/// Runs both strategies over `stream` and prints precision and recall.
+/// Runs both strategies over `stream`, prints their precision and recall and returns them.
 fn evaluate(
     vocabulary: &Arc<Vocabulary>,
     stream: &[Keyframe],
     radius: f64,
     unit: &str,
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<Vec<Score>, Box<dyn std::error::Error>> {
     let near = |q: usize, m: usize| {
         let (a, b) = (stream[q].position, stream[m].position);
         q > m + NOT_ADJACENT && (a[0] - b[0]).hypot(a[1] - b[1]) <= radius
@@ -225,6 +235,7 @@ fn evaluate(
     let revisiting: Vec<bool> = (0..stream.len())
         .map(|q| (0..q).any(|m| near(q, m)))
         .collect();
+    let mut scores = Vec::new();
     for (name, params) in [
         ("islands (DLoopDetector)", LoopDetectorParams::default()),
         (
@@ -234,6 +245,7 @@ fn evaluate(
     ] {
         let mut detector = LoopDetector::new(vocabulary.clone(), params)?;
         let mut s = Score {
+            strategy: name,
             reported: 0,
             correct: 0,
             revisits: revisiting.iter().filter(|&&r| r).count(),
@@ -278,6 +290,7 @@ fn evaluate(
         for (q, m, d) in s.false_loops.iter().take(5) {
             println!("    false loop {q} -> {m}: {d:.1} {unit} apart");
         }
+        scores.push(s);
     }
-    Ok(())
+    Ok(scores)
 }

@@ -22,6 +22,7 @@ pub mod eval;
 pub mod features;
 pub mod frame;
 pub mod loop_closure;
+mod prefetch;
 pub mod preprocess;
 pub mod scoring;
 pub mod synth;

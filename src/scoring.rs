@@ -182,22 +182,28 @@ pub(crate) fn l2_from_dot(d: f64) -> f64 {
 
 /// Σ over the words present in both vectors of `term(vᵢ, wᵢ)`, in increasing word id, and
 /// the number of such words.
+///
+/// The merge is branch-free: each step evaluates `term` on the current pair, adds it when the
+/// word ids are equal and `+0.0` otherwise, and advances the side(s) with the smaller id. The
+/// sums are bit-identical to adding only the common words' terms in the same order: x + (+0.0)
+/// = x for every x but −0.0, and a sum that starts at +0.0 never becomes −0.0 under
+/// round-to-nearest; a term that is not finite on a non-common pair is discarded by the
+/// selection, never added. This takes the
+/// unpredictable "equal / less / greater" branch out of the loop, which dominated the exact
+/// re-scoring of database candidates.
 fn sum_common(a: &BowVector, b: &BowVector, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
     let (a, b) = (a.entries(), b.entries());
     let (mut i, mut j) = (0, 0);
     let mut sum = 0.0;
     let mut n = 0;
     while i < a.len() && j < b.len() {
-        match a[i].0.cmp(&b[j].0) {
-            Ordering::Equal => {
-                sum += term(a[i].1, b[j].1);
-                n += 1;
-                i += 1;
-                j += 1;
-            }
-            Ordering::Less => i += 1,
-            Ordering::Greater => j += 1,
-        }
+        let ((wa, va), (wb, vb)) = (a[i], b[j]);
+        let t = term(va, vb);
+        let equal = wa == wb;
+        sum += if equal { t } else { 0.0 };
+        n += equal as u32;
+        i += (wa <= wb) as usize;
+        j += (wb <= wa) as usize;
     }
     (sum, n)
 }

@@ -195,19 +195,24 @@ impl PostingList {
         }
     }
 
-    /// Asks the processor to start loading the beginning of the list.
+    /// Asks the processor to start loading the list: every cache line of its slot offsets and
+    /// values (of its dense form), up to [`PREFETCH_LINES`] lines of each. A query walks ~1000
+    /// lists of a few hundred postings each, so the loads of a list that is not requested
+    /// ahead stall on memory; requested four lists ahead, they arrive while the current one
+    /// is summed.
     #[inline(always)]
     pub fn prefetch(&self) {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: prefetching is a hint; it never faults, whatever the address.
-        unsafe {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            _mm_prefetch::<_MM_HINT_T0>(self.offsets.as_ptr() as *const i8);
-            _mm_prefetch::<_MM_HINT_T0>(self.values.as_ptr() as *const i8);
-            _mm_prefetch::<_MM_HINT_T0>(self.dense.as_ptr() as *const i8);
+        if self.dense.is_empty() {
+            crate::prefetch::slice(&self.offsets, PREFETCH_LINES);
+            crate::prefetch::slice(&self.values, PREFETCH_LINES);
+        } else {
+            crate::prefetch::slice(&self.dense, PREFETCH_LINES);
         }
     }
 }
+
+/// The most cache lines [`PostingList::prefetch`] requests per array (2 KiB).
+const PREFETCH_LINES: usize = 32;
 
 /// Word → postings.
 #[derive(Clone, Debug, Default)]

@@ -654,7 +654,8 @@ impl LoopDetector {
             },
             &params.matching,
         );
-        if matches.len() < params.min_matches {
+        // Fewer matches than the model needs inliers can never verify: skip the RANSAC.
+        if matches.len() < params.min_matches.max(params.ransac.min_inliers) {
             return None;
         }
         let p1: Vec<geometry::Point> = matches

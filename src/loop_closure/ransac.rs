@@ -22,12 +22,23 @@
 //!    them, not a minimal sample) and kept when that raises the score; twice at most.
 //! 4. **Model choice** (ORB-SLAM, §IV): R_H = S_H/(S_H + S_F); the homography is chosen when
 //!    R_H > `homography_ratio` (0.45), the fundamental matrix otherwise; a model qualifies
-//!    only with at least `min_inliers` inliers (20, ORB-SLAM's minimum for a loop's Sim3
-//!    RANSAC and optimisation), and when only one qualifies it is taken whatever R_H.
+//!    only with at least `min_inliers` inliers (40, ORB-SLAM's acceptance threshold for a
+//!    loop, see below), and when only one qualifies it is taken whatever R_H.
+//!
+//! **Why 40 inliers.** ORB-SLAM (`LoopClosing::ComputeSim3`) runs its Sim3 RANSAC and
+//! optimisation with at least 20 inliers, then projects the matched keyframe's map points
+//! into the query and accepts the loop only when **40** matches support the Sim3
+//! (`nTotalMatches >= 40`). A detector without map points has no projection step, so the
+//! two-view model's inliers take that role and carry the final threshold. With 20, regular
+//! repeated structure passes: on the synthetic route of `examples/slam_loop_closure.rs`,
+//! facades with the same window grid 115–295 m apart gave five fundamental matrices with 20–24
+//! inliers out of 30–57 matches (a grid matched to a shifted grid is geometrically
+//! consistent), while every correct loop there had ≥ 103 inliers and every loop of the real
+//! drive frames ≥ 180.
 //!
 //! Differences from DLoopDetector's `FSolver::checkFundamentalMat`: it stops at the first
 //! model with 12 inliers counted on one image's epipolar distance; here both distances count,
-//! the best model is kept, and at least 20 inliers are required. Twelve inliers are too few
+//! the best model is kept, and at least 40 inliers are required. Twelve inliers are too few
 //! to separate a true loop from chance: eight of them are the sample itself.
 
 use serde::{Deserialize, Serialize};
@@ -54,7 +65,8 @@ pub struct RansacParams {
     pub confidence: f64,
     /// Standard deviation of the keypoint positions, pixels (ORB-SLAM's initializer: 1).
     pub sigma: f64,
-    /// Least number of inliers for a model to verify a loop (ORB-SLAM: 20).
+    /// Least number of inliers for a model to verify a loop (40: ORB-SLAM's acceptance
+    /// threshold after its projection search, see the module docs).
     pub min_inliers: usize,
     /// The homography is chosen when S_H/(S_H + S_F) exceeds this (ORB-SLAM: 0.45).
     pub homography_ratio: f64,
@@ -68,7 +80,7 @@ impl Default for RansacParams {
             max_iterations: 500,
             confidence: 0.99,
             sigma: 1.0,
-            min_inliers: 20,
+            min_inliers: 40,
             homography_ratio: 0.45,
             seed: 0,
         }
