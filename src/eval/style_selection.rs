@@ -242,7 +242,8 @@ impl StyleSelection {
 
 /// Runs the search (see the module docs) for the MUNIT-type `model` on the validation split
 /// `study` describes: its dataset, query and database sequences, vocabulary, extractor,
-/// sampling and radii (its rows, translator options and APCE setting are replaced).
+/// sampling and radii (its rows, translator options and APCE setting are replaced, and recall
+/// is computed at N = 1 only).
 ///
 /// Errors: [`Error::InvalidParameter`] for zero candidates; [`Error::Model`] naming the model
 /// when it has no style input (a CycleGAN-type generator has nothing to select) or cannot be
@@ -286,6 +287,7 @@ pub fn select_style(
     }
     let result = study
         .rows(rows)
+        .top_n([1])
         .translator_options(options.clone())
         .apce(true)
         .build()?

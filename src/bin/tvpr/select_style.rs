@@ -113,8 +113,7 @@ pub fn run(args: &Args) -> Result<()> {
         .vocabulary(VocabularySource::File(args.vocab.clone()))
         .extractor(extractor)
         .sample_m(args.sample_m)
-        .radii([args.radius])
-        .top_n([1]);
+        .radii([args.radius]);
     if let Some(t) = args.threads {
         study = study.threads(t);
     }
