@@ -188,9 +188,9 @@ pub(crate) fn l2_from_dot(d: f64) -> f64 {
 /// sums are bit-identical to adding only the common words' terms in the same order: x + (+0.0)
 /// = x for every x but −0.0, and a sum that starts at +0.0 never becomes −0.0 under
 /// round-to-nearest; a term that is not finite on a non-common pair is discarded by the
-/// selection, never added. This takes the
-/// unpredictable "equal / less / greater" branch out of the loop, which dominated the exact
-/// re-scoring of database candidates.
+/// selection, never added. This takes the unpredictable "equal / less / greater" branch out
+/// of the merge that re-scores database candidates exactly (about 1900 steps per candidate
+/// for two ~940-word vectors).
 fn sum_common(a: &BowVector, b: &BowVector, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
     let (a, b) = (a.entries(), b.entries());
     let (mut i, mut j) = (0, 0);
