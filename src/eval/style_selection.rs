@@ -29,7 +29,7 @@ use super::result::StudyResult;
 use super::row::StudyRow;
 use super::study::StudyBuilder;
 use crate::error::{Error, Result};
-use crate::preprocess::translator::{seeded_style, Translator};
+use crate::preprocess::translator::{seeded_style, StyleBook, Translator};
 use crate::preprocess::{PreprocessSpec, StyleChoice, TranslatorMode, TranslatorOptions};
 
 /// The name the selected code is stored under in the styles file.
@@ -137,22 +137,12 @@ impl StyleSelection {
     }
 
     /// The styles file the selection goes to by default: the one beside the model that
-    /// [`StyleBook::beside_model`](crate::preprocess::translator::StyleBook::beside_model)
-    /// reads (`<stem>.styles.json`, else `styles.json`), or a new `<stem>.styles.json`.
+    /// [`StyleBook::beside_model`] reads (the first of [`StyleBook::paths_beside`] that
+    /// exists), or a new `<stem>.styles.json`.
     pub fn default_styles_path(&self) -> PathBuf {
-        let dir = self.model.parent().unwrap_or(Path::new(""));
-        let stem = self
-            .model
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let own = dir.join(format!("{stem}.styles.json"));
-        let shared = dir.join("styles.json");
-        if !own.is_file() && shared.is_file() {
-            shared
-        } else {
-            own
-        }
+        let paths = StyleBook::paths_beside(&self.model);
+        let existing = paths.iter().find(|p| p.is_file()).cloned();
+        existing.unwrap_or_else(|| paths[0].clone())
     }
 
     /// Adds the best code to the styles file `path` (created if missing; its other codes and
@@ -196,7 +186,7 @@ impl StyleSelection {
         );
         let text = serde_json::to_string_pretty(&doc).expect("serialisable") + "\n";
         // Never write a file the translator could not read back.
-        crate::preprocess::translator::StyleBook::parse(&text, path)?;
+        StyleBook::parse(&text, path)?;
         crate::atomic::write_bytes_atomic(path, text.as_bytes())
     }
 

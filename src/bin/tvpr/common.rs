@@ -144,6 +144,23 @@ pub fn build_extractor(
     }
 }
 
+/// The study's extractor for `--extractor`, `--features` and `--mode`, with its description
+/// for the report (shared by `eval` and `select-style`).
+pub fn extractor_choice(
+    kind: ExtractorKind,
+    features: usize,
+    mode: SelectionMode,
+) -> Result<thermal_vpr::eval::ExtractorChoice> {
+    let name = match kind {
+        ExtractorKind::Native => "native ORB",
+        ExtractorKind::Opencv => "OpenCV ORB",
+    };
+    Ok(thermal_vpr::eval::ExtractorChoice {
+        extractor: std::sync::Arc::from(build_extractor(kind, features, mode)?),
+        description: thermal_vpr::eval::describe_orb(name, &orb_params(features, mode)),
+    })
+}
+
 /// The options that decide how an image becomes features, shared by `build-vocab`, `index` and
 /// `query` (and recorded beside a database so that queries use the same ones).
 #[derive(clap::Args, Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]

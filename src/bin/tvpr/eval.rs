@@ -3,20 +3,20 @@
 //! `retrievals/<row>.csv` into `--out` and prints the table.
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::{
-    describe_orb, render_table, split_row_list, write_outputs, ExtractorChoice, Study, StudyEvent,
-    StudyProgress, StudyResult, StudyRow, TrainingSet, VocabularySource,
+    render_table, split_row_list, write_outputs, Study, StudyEvent, StudyProgress, StudyResult,
+    StudyRow, TrainingSet, VocabularySource,
 };
 use thermal_vpr::preprocess::TranslatorOptions;
 use thermal_vpr::vocabulary::TrainParams;
 use thermal_vpr::{Error, Result};
 
-use super::common::{build_extractor, orb_params, ExtractorKind, SelectionMode};
+use super::common::{extractor_choice, ExtractorKind, SelectionMode};
 
 /// The training sequences when neither `--vocab` nor `--train-seq` is given (those of them the
 /// training dataset has): the paper trains on KAIST.
@@ -280,15 +280,7 @@ pub fn run(args: &Args) -> Result<()> {
             ))
         }
     };
-    let params = orb_params(args.features, args.mode);
-    let name = match args.extractor {
-        ExtractorKind::Native => "native ORB",
-        ExtractorKind::Opencv => "OpenCV ORB",
-    };
-    let extractor = ExtractorChoice {
-        extractor: Arc::from(build_extractor(args.extractor, args.features, args.mode)?),
-        description: describe_orb(name, &params),
-    };
+    let extractor = extractor_choice(args.extractor, args.features, args.mode)?;
     let mut builder = Study::builder()
         .dataset(&dataset)
         .query(&args.query)

@@ -3,17 +3,13 @@
 //! `tvpr eval` and `tvpr demo` find it.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 
 use thermal_vpr::dataset::Dataset;
-use thermal_vpr::eval::{
-    describe_orb, select_style, ExtractorChoice, Study, StyleCriterion, StyleSearch,
-    VocabularySource,
-};
+use thermal_vpr::eval::{select_style, Study, StyleCriterion, StyleSearch, VocabularySource};
 use thermal_vpr::preprocess::{TranslatorMode, TranslatorOptions};
 use thermal_vpr::Result;
 
-use super::common::{build_extractor, orb_params, ExtractorKind, SelectionMode};
+use super::common::{extractor_choice, ExtractorKind, SelectionMode};
 use super::eval::Bars;
 
 /// What a code is scored by.
@@ -97,15 +93,7 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let dataset = Dataset::open(&args.dataset)?;
-    let params = orb_params(args.features, args.orb_mode);
-    let extractor = ExtractorChoice {
-        extractor: Arc::from(build_extractor(
-            ExtractorKind::Native,
-            args.features,
-            args.orb_mode,
-        )?),
-        description: describe_orb("native ORB", &params),
-    };
+    let extractor = extractor_choice(ExtractorKind::Native, args.features, args.orb_mode)?;
     let mut study = Study::builder()
         .dataset(&dataset)
         .query(&args.query)

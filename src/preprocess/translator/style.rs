@@ -134,18 +134,24 @@ impl StyleBook {
         })
     }
 
-    /// The styles file beside `model`: `<stem>.styles.json`, else `styles.json`, in the
-    /// model's folder; `Ok(None)` if neither exists.
-    pub fn beside_model(model: &Path) -> Result<Option<Self>> {
+    /// Where a styles file for `model` is looked for, in order: `<stem>.styles.json`, then
+    /// `styles.json`, in the model's folder.
+    pub fn paths_beside(model: &Path) -> [PathBuf; 2] {
         let dir = model.parent().unwrap_or(Path::new(""));
         let stem = model
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        for candidate in [
+        [
             dir.join(format!("{stem}.styles.json")),
             dir.join("styles.json"),
-        ] {
+        ]
+    }
+
+    /// The styles file beside `model` (the first of [`paths_beside`](Self::paths_beside) that
+    /// exists); `Ok(None)` if neither exists.
+    pub fn beside_model(model: &Path) -> Result<Option<Self>> {
+        for candidate in Self::paths_beside(model) {
             if candidate.is_file() {
                 return Self::load(&candidate).map(Some);
             }
