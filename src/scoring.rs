@@ -146,27 +146,104 @@ impl ScoringType {
     /// [`score`](Self::score) (the same computation, so the same bits) and the number of
     /// words present in both vectors.
     pub(crate) fn score_and_common_words(self, a: &BowVector, b: &BowVector) -> (f64, u32) {
+        self.common_score(Merge(a, b))
+    }
+
+    /// [`score_and_common_words`](Self::score_and_common_words)`(q, b)`, bit for bit, with the
+    /// query also given as a dense table (`q_dense[word]` = its value in `q`, 0 where absent;
+    /// every value of `q` must be positive): `b`'s words are walked in increasing id and each
+    /// common word's term is added in that order, exactly the merge's sum. O(|b|) steps with
+    /// no dependency between them but the sum, instead of the merge's O(|q| + |b|) dependent
+    /// steps. KL (whose sum also runs over the query's missing words), and a `b` with a word
+    /// outside the table, are merged.
+    pub(crate) fn score_and_common_words_dense(
+        self,
+        q: &BowVector,
+        q_dense: &[f64],
+        b: &BowVector,
+    ) -> (f64, u32) {
+        let fits = b
+            .entries()
+            .last()
+            .is_none_or(|&(w, _)| (w as usize) < q_dense.len());
+        if fits {
+            self.common_score(Dense { q, q_dense, b })
+        } else {
+            self.common_score(Merge(q, b))
+        }
+    }
+
+    /// The score and number of common words from a [`CommonSum`].
+    #[inline(always)]
+    fn common_score(self, common: impl CommonSum) -> (f64, u32) {
         match self {
             ScoringType::L1 => {
-                let (s, n) = sum_common(a, b, |v, w| (v - w).abs() - v.abs() - w.abs());
+                let (s, n) = common.sum(|v, w| (v - w).abs() - v.abs() - w.abs());
                 (-s / 2.0, n)
             }
             ScoringType::L2 => {
-                let (s, n) = sum_common(a, b, |v, w| v * w);
+                let (s, n) = common.sum(|v, w| v * w);
                 (l2_from_dot(s), n)
             }
             ScoringType::ChiSquare => {
-                let (s, n) = sum_common(
-                    a,
-                    b,
-                    |v, w| if v + w != 0.0 { v * w / (v + w) } else { 0.0 },
-                );
+                let (s, n) = common.sum(|v, w| if v + w != 0.0 { v * w / (v + w) } else { 0.0 });
                 (2.0 * s, n)
             }
-            ScoringType::Kl => kl(a, b),
-            ScoringType::Bhattacharyya => sum_common(a, b, |v, w| (v * w).sqrt()),
-            ScoringType::Dot => sum_common(a, b, |v, w| v * w),
+            ScoringType::Kl => common.kl(),
+            ScoringType::Bhattacharyya => common.sum(|v, w| (v * w).sqrt()),
+            ScoringType::Dot => common.sum(|v, w| v * w),
         }
+    }
+}
+
+/// A query vector v and a database vector w, seen two ways: the sum over their common words
+/// of a term, and DBoW2's KL of v from w.
+trait CommonSum {
+    /// Σ over the words present in both of `term(vᵢ, wᵢ)`, in increasing word id, and the
+    /// number of such words.
+    fn sum(&self, term: impl Fn(f64, f64) -> f64) -> (f64, u32);
+    /// [`kl`]`(v, w)`.
+    fn kl(&self) -> (f64, u32);
+}
+
+/// Two sparse vectors, merged ([`sum_common`]).
+struct Merge<'a>(&'a BowVector, &'a BowVector);
+
+impl CommonSum for Merge<'_> {
+    #[inline(always)]
+    fn sum(&self, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
+        sum_common(self.0, self.1, term)
+    }
+    fn kl(&self) -> (f64, u32) {
+        kl(self.0, self.1)
+    }
+}
+
+/// The query sparse and as a dense table, and a sparse vector whose words all index the table.
+struct Dense<'a> {
+    q: &'a BowVector,
+    q_dense: &'a [f64],
+    b: &'a BowVector,
+}
+
+impl CommonSum for Dense<'_> {
+    /// Branch-free like [`sum_common`]: a word absent from the query (table value 0) adds
+    /// `+0.0`, which leaves the sum's bits unchanged (see there).
+    #[inline(always)]
+    fn sum(&self, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
+        let mut sum = 0.0;
+        let mut n = 0;
+        for &(word, w) in self.b.entries() {
+            let v = self.q_dense[word as usize];
+            let present = v != 0.0;
+            let t = term(v, w);
+            sum += if present { t } else { 0.0 };
+            n += present as u32;
+        }
+        (sum, n)
+    }
+    fn kl(&self) -> (f64, u32) {
+        kl(self.q, self.b)
     }
 }
 
@@ -189,8 +266,9 @@ pub(crate) fn l2_from_dot(d: f64) -> f64 {
 /// = x for every x but −0.0, and a sum that starts at +0.0 never becomes −0.0 under
 /// round-to-nearest; a term that is not finite on a non-common pair is discarded by the
 /// selection, never added. This takes the unpredictable "equal / less / greater" branch out
-/// of the merge that re-scores database candidates exactly (about 1900 steps per candidate
-/// for two ~940-word vectors).
+/// of the merge (about 1900 steps for two ~940-word vectors); the database re-scores its
+/// candidates through [`ScoringType::score_and_common_words_dense`] instead, which also
+/// drops the dependency between steps.
 fn sum_common(a: &BowVector, b: &BowVector, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
     let (a, b) = (a.entries(), b.entries());
     let (mut i, mut j) = (0, 0);
@@ -390,6 +468,26 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn dense_table_scores_are_the_merge_bits(a in sparse(60, 40), b in sparse(60, 40)) {
+            for s in ScoringType::ALL {
+                let (v, w) = (normalised(a.clone(), s), normalised(b.clone(), s));
+                prop_assume!(v.entries().iter().all(|&(_, x)| x > 0.0));
+                let mut table = vec![0.0; 60];
+                for &(word, x) in v.entries() {
+                    table[word as usize] = x;
+                }
+                let (merged, n) = s.score_and_common_words(&v, &w);
+                let (dense, m) = s.score_and_common_words_dense(&v, &table, &w);
+                prop_assert_eq!(merged.to_bits(), dense.to_bits(), "{:?}", s);
+                prop_assert_eq!(n, m);
+                // A table too short for `w` falls back to the merge.
+                let (short, k) = s.score_and_common_words_dense(&v, &table[..1], &w);
+                prop_assert_eq!(merged.to_bits(), short.to_bits());
+                prop_assert_eq!(n, k);
+            }
+        }
+
         #[test]
         fn ranges_symmetry_and_self_score(a in sparse(60, 40), b in sparse(60, 40)) {
             for s in ScoringType::ALL {

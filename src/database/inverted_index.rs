@@ -3,14 +3,15 @@
 //!
 //! Entries are addressed by *slot*, a dense internal index (0, 1, 2, … in increasing entry
 //! id), so that a query accumulates scores in an array sized by the number of slots, never by
-//! the largest entry id. Queries are bound by memory traffic, so postings are compact: 6 bytes
-//! each, a `u16` slot offset within a block of 65,536 slots (one `(block, start)` marker per
-//! further block the list reaches) and an `f32` value. A word present in at least 70 % of the
-//! slots up to its last posting (and in ≥ 1024 entries) is stored densely instead: one f32
-//! per slot, 0 where absent (4 bytes per slot beat 6 per posting from 67 % on, and the dense
-//! loop needs no index and vectorises); it turns sparse again below 50 %. The f32 values only
-//! rank candidates; exact scores come from the entries' f64 vectors (see
-//! [`query`](super::query)).
+//! the largest entry id. Queries are bound by memory traffic, so a posting is one 4-byte
+//! [`Posting`]: a `u16` slot offset within a block of 65,536 slots (one `(block, start)`
+//! marker per further block the list reaches) and the posting value rounded to bfloat16 (the
+//! upper half of an f32: 8 exponent bits, 7 stored mantissa bits, relative rounding error
+//! ≤ 2⁻⁸). A word present in at least 70 % of the slots up to its last posting (and in
+//! ≥ 1024 entries) is stored densely instead: one f32 per slot, 0 where absent (the dense
+//! loop needs no index and vectorises); it turns sparse again below 50 %. The stored values
+//! only rank candidates; exact scores come from the entries' f64 vectors (see
+//! [`query`](super::query), which bounds the rounding).
 //!
 //! Lists are sorted by slot; since entries are appended with increasing ids, a prefix of a
 //! list holds exactly the entries below a given id. Removal does not touch the lists: removed
@@ -33,6 +34,41 @@ pub(crate) const DEAD_SLOT: Slot = Slot::MAX;
 /// Slots per block (the range of a `u16` offset).
 pub(crate) const BLOCK: usize = 1 << 16;
 
+/// One sparse posting: the slot's offset within its block in the low 16 bits, the value's
+/// bfloat16 bits in the high 16 (so the value is the posting with its low half cleared,
+/// read as an f32).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(transparent)]
+pub(crate) struct Posting(u32);
+
+impl Posting {
+    /// Packs `offset` with `value` rounded to bfloat16 (to nearest, ties to even); `value`
+    /// must be non-zero and finite (KL's values may be negative). A value whose magnitude
+    /// rounds to 0 is stored as bfloat16's least subnormal of its sign, ±2⁻¹³³, so that no
+    /// stored value is 0 (dense lists mark absence with 0).
+    #[inline]
+    fn new(offset: u16, value: f32) -> Self {
+        debug_assert!(value != 0.0 && value.is_finite());
+        let bits = value.to_bits();
+        let magnitude = bits & 0x7FFF_FFFF;
+        let rounded = (magnitude + 0x7FFF + ((magnitude >> 16) & 1)) >> 16;
+        let high = ((bits >> 16) & 0x8000) | rounded.max(1);
+        Posting((high << 16) | offset as u32)
+    }
+
+    /// The slot offset within the block.
+    #[inline(always)]
+    pub fn offset(self) -> usize {
+        (self.0 & 0xFFFF) as usize
+    }
+
+    /// The stored (bfloat16-rounded) value.
+    #[inline(always)]
+    pub fn value(self) -> f32 {
+        f32::from_bits(self.0 & 0xFFFF_0000)
+    }
+}
+
 /// The postings of one word, sorted by strictly increasing slot.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct PostingList {
@@ -42,10 +78,8 @@ pub(crate) struct PostingList {
     /// slots `block·65536 + offset`. Empty while the list stays within one block, as it does
     /// for every database of at most 65,536 slots.
     more: Vec<(u32, u32)>,
-    /// Slot offsets within their block.
-    pub offsets: Vec<u16>,
-    /// Posting values, rounded to f32.
-    pub values: Vec<f32>,
+    /// The sparse postings.
+    postings: Vec<Posting>,
     /// Dense form, used instead of the three fields above for words in most entries: the
     /// value of every slot below its length, 0 where the word is absent (stored values are
     /// never 0, see [`posting_value`](super::query)).
@@ -64,7 +98,7 @@ impl PostingList {
     /// Number of postings.
     pub fn len(&self) -> usize {
         if self.dense.is_empty() {
-            self.offsets.len()
+            self.postings.len()
         } else {
             self.dense_count
         }
@@ -79,7 +113,7 @@ impl PostingList {
     /// The `(slot, value)` postings in increasing slot.
     pub fn pairs(&self) -> Box<dyn Iterator<Item = (Slot, f32)> + '_> {
         if self.dense.is_empty() {
-            Box::new(self.slots().zip(self.values.iter().copied()))
+            Box::new(self.slots().zip(self.postings.iter().map(|p| p.value())))
         } else {
             Box::new(
                 self.dense
@@ -109,7 +143,7 @@ impl PostingList {
             return;
         }
         self.push_sparse(slot, value);
-        let n = self.offsets.len();
+        let n = self.postings.len();
         if n >= DENSE_MIN && n * 10 >= (slot as usize + 1) * DENSE_TENTHS {
             self.make_dense(slot as usize + 1);
         }
@@ -117,11 +151,11 @@ impl PostingList {
 
     fn make_dense(&mut self, len: usize) {
         let mut dense = vec![0.0f32; len];
-        for (slot, v) in self.slots().zip(self.values.iter().copied()) {
-            dense[slot as usize] = v;
+        for (slot, p) in self.slots().zip(&self.postings) {
+            dense[slot as usize] = p.value();
         }
         *self = PostingList {
-            dense_count: self.offsets.len(),
+            dense_count: self.postings.len(),
             dense,
             ..Default::default()
         };
@@ -137,15 +171,14 @@ impl PostingList {
 
     fn push_sparse(&mut self, slot: Slot, value: f32) {
         let block = slot >> 16;
-        if self.offsets.is_empty() {
+        if self.postings.is_empty() {
             self.first_block = block;
         } else if block != self.last_block() {
             debug_assert!(block > self.last_block());
-            self.more.push((block, self.offsets.len() as u32));
+            self.more.push((block, self.postings.len() as u32));
         }
         debug_assert!(self.slots().last().is_none_or(|s| s < slot));
-        self.offsets.push(slot as u16);
-        self.values.push(value);
+        self.postings.push(Posting::new(slot as u16, value));
     }
 
     /// The runs: `(block, start, end)`.
@@ -156,29 +189,25 @@ impl PostingList {
             .more
             .iter()
             .map(|&(_, s)| s as usize)
-            .chain(std::iter::once(self.offsets.len()));
+            .chain(std::iter::once(self.postings.len()));
         starts.zip(ends).map(|((b, s), e)| (b, s, e))
     }
 
     /// The slots, in order.
     pub fn slots(&self) -> impl Iterator<Item = Slot> + '_ {
         self.runs().flat_map(move |(block, start, end)| {
-            self.offsets[start..end]
+            self.postings[start..end]
                 .iter()
-                .map(move |&o| (block << 16) | o as u32)
+                .map(move |&p| (block << 16) | p.offset() as u32)
         })
     }
 
-    /// Calls `f(base slot, offsets, values)` for each block's run of postings with slots
-    /// below `limit` (`None`: all of them).
+    /// Calls `f(base slot, postings)` for each block's run of postings with slots below
+    /// `limit` (`None`: all of them).
     #[inline(always)]
-    pub fn for_each_run(&self, limit: Option<usize>, mut f: impl FnMut(usize, &[u16], &[f32])) {
+    pub fn for_each_run(&self, limit: Option<usize>, mut f: impl FnMut(usize, &[Posting])) {
         if self.more.is_empty() && limit.is_none() {
-            f(
-                (self.first_block as usize) << 16,
-                &self.offsets,
-                &self.values,
-            );
+            f((self.first_block as usize) << 16, &self.postings);
             return;
         }
         let limit = limit.unwrap_or(usize::MAX);
@@ -188,31 +217,29 @@ impl PostingList {
                 break;
             }
             if base + BLOCK > limit {
-                let cut = (limit - base) as u16;
-                end = start + self.offsets[start..end].partition_point(|&o| o < cut);
+                let cut = limit - base;
+                end = start + self.postings[start..end].partition_point(|p| p.offset() < cut);
             }
-            f(base, &self.offsets[start..end], &self.values[start..end]);
+            f(base, &self.postings[start..end]);
         }
     }
 
-    /// Asks the processor to start loading the list: every cache line of its slot offsets and
-    /// values (of its dense form), up to [`PREFETCH_LINES`] lines of each. A query walks ~1000
-    /// lists of a few hundred postings each, so the loads of a list that is not requested
-    /// ahead stall on memory; requested four lists ahead, they arrive while the current one
-    /// is summed.
+    /// Asks the processor to start loading the list: every cache line of its postings (of
+    /// its dense form), up to [`PREFETCH_LINES`] lines. A query walks ~1000 lists of a few
+    /// hundred postings each, so the loads of a list that is not requested ahead stall on
+    /// memory; requested four lists ahead, they arrive while the current one is summed.
     #[inline(always)]
     pub fn prefetch(&self) {
         if self.dense.is_empty() {
-            crate::prefetch::slice(&self.offsets, PREFETCH_LINES);
-            crate::prefetch::slice(&self.values, PREFETCH_LINES);
+            crate::prefetch::slice(&self.postings, PREFETCH_LINES);
         } else {
             crate::prefetch::slice(&self.dense, PREFETCH_LINES);
         }
     }
 }
 
-/// The most cache lines [`PostingList::prefetch`] requests per array (2 KiB).
-const PREFETCH_LINES: usize = 32;
+/// The most cache lines [`PostingList::prefetch`] requests (4 KiB, 1024 postings).
+const PREFETCH_LINES: usize = 64;
 
 /// Word → postings.
 #[derive(Clone, Debug, Default)]
@@ -243,8 +270,20 @@ impl InvertedIndex {
     pub fn reserve(&mut self, word: WordId, additional: usize) {
         let list = self.lists.entry(word).or_default();
         let additional = additional.min(DENSE_MIN);
-        list.offsets.reserve_exact(additional);
-        list.values.reserve_exact(additional);
+        list.postings.reserve_exact(additional);
+    }
+
+    /// Asks the processor to start loading the place where `word`'s next posting goes (a
+    /// hint; see [`crate::prefetch`]).
+    #[inline]
+    pub fn prefetch_tail(&self, word: WordId) {
+        if let Some(list) = self.lists.get(&word) {
+            if list.dense.is_empty() {
+                crate::prefetch::slice(&list.postings[list.postings.len().saturating_sub(1)..], 1);
+            } else {
+                crate::prefetch::slice(&list.dense[list.dense.len().saturating_sub(1)..], 1);
+            }
+        }
     }
 
     /// Appends a posting; `slot` must be greater than every slot already in the list (the
@@ -268,8 +307,7 @@ impl InvertedIndex {
                 }
             }
             kept.more.shrink_to_fit();
-            kept.offsets.shrink_to_fit();
-            kept.values.shrink_to_fit();
+            kept.postings.shrink_to_fit();
             kept.dense.shrink_to_fit();
             *list = kept;
             postings += list.len();
@@ -282,6 +320,31 @@ impl InvertedIndex {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn postings_round_values_to_bfloat16_and_keep_offsets() {
+        let mut x = 1e-30f32;
+        while x < 1e30 {
+            for v in [x, -x] {
+                let p = Posting::new(40_000, v);
+                assert_eq!(p.offset(), 40_000);
+                let err = ((p.value() - v) / v).abs();
+                assert!(err <= 1.0 / 256.0, "{v}: {} ({err})", p.value());
+                assert_eq!(p.value().signum(), v.signum());
+            }
+            x *= 1.37;
+        }
+        // Exactly representable values are kept; ties go to even.
+        assert_eq!(Posting::new(1, 0.75).value(), 0.75);
+        let tie = f32::from_bits(0x3F80_8000); // 1 + 2⁻⁸: halfway between 1 and 1 + 2⁻⁷
+        assert_eq!(Posting::new(1, tie).value(), 1.0);
+        let tie = f32::from_bits(0x3F81_8000); // halfway between 1 + 2⁻⁷ and 1 + 2⁻⁶
+        assert_eq!(Posting::new(1, tie).value(), f32::from_bits(0x3F82_0000));
+        // Nothing rounds to 0.
+        let tiny = f32::from_bits(1);
+        assert_eq!(Posting::new(7, tiny).value(), f32::from_bits(1 << 16));
+        assert_eq!(Posting::new(7, -tiny).value(), -f32::from_bits(1 << 16));
+    }
 
     #[test]
     fn popular_words_turn_dense_and_back() {
@@ -343,15 +406,15 @@ mod tests {
         ] {
             let mut got = Vec::new();
             let limit = Some(limit).filter(|&l| l != 300_000);
-            list.for_each_run(limit, |base, offsets, values| {
-                for (&o, &v) in offsets.iter().zip(values) {
-                    got.push((base + o as usize, v));
+            list.for_each_run(limit, |base, postings| {
+                for p in postings {
+                    got.push((base + p.offset(), p.value()));
                 }
             });
             let want: Vec<_> = slots
                 .iter()
                 .filter(|&&s| limit.is_none_or(|l| (s as usize) < l))
-                .map(|&s| (s as usize, s as f32 + 0.5))
+                .map(|&s| (s as usize, Posting::new(0, s as f32 + 0.5).value()))
                 .collect();
             assert_eq!(got, want, "limit {limit:?}");
         }

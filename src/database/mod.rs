@@ -167,7 +167,13 @@ impl Database {
     /// Appends an already validated entry with an id greater than every id present.
     fn push_entry(&mut self, id: EntryId, entry: Entry) {
         let slot = self.entries.len() as Slot;
-        for &(word, value) in entry.bow.entries() {
+        let words = entry.bow.entries();
+        for (k, &(word, value)) in words.iter().enumerate() {
+            // The lists are scattered in memory: request the end of the list eight words
+            // ahead, where its posting will go, so that the pushes do not wait on it.
+            if let Some(&(ahead, _)) = words.get(k + 8) {
+                self.index.prefetch_tail(ahead);
+            }
             self.index
                 .push(word, slot, query::posting_value(self.scoring, value));
         }

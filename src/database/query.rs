@@ -3,32 +3,41 @@
 //!
 //! **Phase 1 (accumulate).** For each query word (value q), the word's posting list is walked
 //! and a per-entry accumulator (a dense array indexed by slot, reused across queries through a
-//! per-thread scratch buffer) gets the word's term, computed in f64 from the posting's f32
-//! value d̃, and a common-word count (exact):
+//! per-thread scratch buffer) gets the word's term, computed from the posting's stored value
+//! d̃ (bfloat16 in sparse lists, f32 in dense ones, see
+//! [`inverted_index`](super::inverted_index)):
 //!
 //! | scoring | term per common word | score from the sum S |
 //! |---|---|---|
-//! | L1 | \|q−d\| − \|q\| − \|d\| | −S/2 |
+//! | L1 | min(q, d), summed in f32 | S (= −½ Σc(\|q−d\| − q − d)) |
 //! | L2 | q·d | 1 if S ≥ 1, else 1 − √(1 − S) |
 //! | χ² | q·d/(q+d) | 2·S |
 //! | KL | q·p with p = ln d − ln ε stored instead of d | M − S, M = Σ over all query words of q(ln q − ln ε) |
 //! | Bhattacharyya | √(q·d) | S |
 //! | Dot | q·d | S |
 //!
-//! (KL rearranges DBoW2's Σc q ln(q/d) + Σ_{q∖d} q(ln q − ln ε) as M − Σc q(ln d − ln ε), so
-//! that no logarithm is taken per posting.)
+//! Every scoring but L1 sums in f64 and counts the common words (exactly). (KL rearranges
+//! DBoW2's Σc q ln(q/d) + Σ_{q∖d} q(ln q − ln ε) as M − Σc q(ln d − ln ε), so that no
+//! logarithm is taken per posting.)
 //!
-//! **Phase 2 (exact).** Storing f32 values perturbs each term by a relative 2⁻²⁴ at most, so
-//! each entry's exact score lies within a bound E of its phase-1 score:
-//! E = 4(2⁻²⁴ + (n_q + n_e + 4)·2⁻⁵²)·mag + n_e·A, where mag bounds the sum of the terms'
-//! magnitudes (L1: 2(‖q‖₁+‖d‖₁); L2, Dot: ‖q‖₂‖d‖₂; χ²: ‖q‖₁+‖d‖₁; Bhattacharyya:
-//! √(‖q‖₁‖d‖₁); KL: ‖q‖₁(2 max|ln q| + max|ln d| + 2|ln ε|)), the n·2⁻⁵² part covers f64
-//! rounding in both computations and A the absolute error of values below f32's normal range.
+//! **Phase 2 (exact).** A stored value is within a relative u_v = 2⁻⁸ + 2⁻²³ of the entry's
+//! f64 value (f32 rounding, then bfloat16 rounding), plus an absolute 2⁻¹³² below bfloat16's
+//! normal range. So each entry's exact score lies within a bound E of its phase-1 score:
+//! - L1, L2, χ², Bhattacharyya, Dot (non-negative terms, each within a relative u_v of its
+//!   exact value): E = g/(1 − g)·|S| + n·A with g = u_v + the relative rounding of the
+//!   summation (f32's γₙ = nu/(1 − nu), u = 2⁻²⁴, for L1, Higham, *Accuracy and Stability of
+//!   Numerical Algorithms*, §4.2; f64's for the others) and of [`ScoringType::score`]'s own
+//!   evaluation, A the absolute part;
+//! - KL (p may be negative): E = 4(u_v + (n_q + n_e + 4)·2⁻⁵²)·mag + n_e·A with
+//!   mag = ‖q‖₁(2 max|ln q| + max|ln d| + 2|ln ε|), a bound of Σc q|p|; looser, so KL
+//!   re-scores more candidates.
+//!
 //! With θ the N-th best lower bound, every entry of the exact top N has an upper bound ≥ θ;
 //! those candidates are re-scored with [`ScoringType::score`] on the entries' f64 vectors,
 //! sorted, and the best N returned. So the scores are exactly `ScoringType::score`'s and the
-//! entries exactly a brute-force scoring's; only the candidates within ~1e-7 of the N-th
-//! score pay an O(|q| + |d|) merge. With `max_results = 0` (all) every candidate is re-scored.
+//! entries exactly a brute-force scoring's; only the candidates within ~0.4 % of the N-th
+//! score pay the exact O(|d|) re-scoring (through a dense table of the query). With
+//! `max_results = 0` (all) every candidate is re-scored.
 //!
 //! Entries are filtered by: at least one common word (at least [`MIN_COMMON_WORDS`] for χ²
 //! and Bhattacharyya), present, id below `max_id`. Posting lists are sorted by slot, so
@@ -38,7 +47,7 @@ use std::cell::RefCell;
 
 use rayon::prelude::*;
 
-use super::inverted_index::PostingList;
+use super::inverted_index::{PostingList, BLOCK};
 use super::{Database, EntryId, EntryStats};
 use crate::bow::BowVector;
 use crate::error::Result;
@@ -93,12 +102,21 @@ struct Candidate {
 /// Per-thread buffers reused across queries.
 #[derive(Default)]
 struct Scratch {
-    /// Phase-1 sum per slot.
+    /// Phase-1 sum per slot (every scoring but L1).
     sums: Vec<f64>,
+    /// Phase-1 sum of min(q, d) per slot (L1).
+    mins: Vec<f32>,
     /// Common words per slot.
     counts: Vec<u32>,
     candidates: Vec<Candidate>,
+    /// The query as a dense table over the vocabulary (0 = absent), all zeros between
+    /// queries.
+    q_dense: Vec<f64>,
 }
+
+/// Largest vocabulary whose query is re-scored through a dense table (16 MiB of f64 per
+/// thread at most).
+const DENSE_QUERY_MAX_WORDS: usize = 1 << 21;
 
 thread_local! {
     /// The calling thread's query buffers (sized to the largest database it has queried).
@@ -116,6 +134,12 @@ struct QueryStats {
 
 const F32_UNIT: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴
 const F64_UNIT: f64 = f64::EPSILON; // 2⁻⁵²
+/// Relative error of a stored posting value: f32 rounding (2⁻²⁴), then bfloat16 rounding
+/// (2⁻⁸ of the f32), with room to spare: 2⁻⁸ + 2⁻²³.
+const VALUE_UNIT: f64 = 1.0 / 256.0 + 1.0 / (1u64 << 23) as f64;
+/// Absolute error of a stored value at or below bfloat16's normal range (spacing 2⁻¹³³, and
+/// the floor of 0 at 2⁻¹³³): 2⁻¹³².
+const VALUE_ABS: f64 = 1.0 / (1u128 << 66) as f64 / (1u128 << 66) as f64;
 
 impl Database {
     /// The best `max_results` entries for `bow` (all matching entries when `max_results` is
@@ -171,31 +195,39 @@ impl Database {
             Some(m) => self.slot_ids.partition_point(|&id| id < m),
             None => self.slot_ids.len(),
         };
-        let (sums, counts) = (&mut scratch.sums, &mut scratch.counts);
-        sums.clear();
-        sums.resize(limit, 0.0);
-        counts.clear();
         let min_common = match self.scoring {
             ScoringType::ChiSquare | ScoringType::Bhattacharyya => MIN_COMMON_WORDS,
             _ => 1,
         };
-        // Under L1 (the default) the common-word counts are not accumulated: every term
-        // −2·min(q, d) of a present word is strictly negative (query and posting values are
-        // positive), so an entry shares a word with the query exactly when its sum is
-        // non-zero, and its count is taken when it is re-scored. The other scorings count.
+        // Under L1 (the default) the phase-1 sum is of min(q, d), in f32, and common-word
+        // counts are not accumulated: min(q, d) > 0 for a present word (query and posting
+        // values are positive, the query's rounded up to f32's least subnormal), so an entry
+        // shares a word with the query exactly when its sum is non-zero, and its count is
+        // taken when it is re-scored. The other scorings sum in f64 and count.
         let counted = self.scoring != ScoringType::L1;
+        let (sums, counts, mins) = (&mut scratch.sums, &mut scratch.counts, &mut scratch.mins);
+        sums.clear();
+        counts.clear();
         if counted {
+            sums.resize(limit, 0.0);
             counts.resize(limit, 0);
+        } else {
+            // Whole blocks, so that a run's slots index a fixed-size array (no bounds check
+            // per posting); only the slots below `limit` are zeroed and read.
+            let padded = limit.div_ceil(BLOCK) * BLOCK;
+            if mins.len() < padded {
+                mins.resize(padded, 0.0);
+            }
+            mins[..limit].fill(0.0);
         }
         let (s, c) = (&mut sums[..], &mut counts[..]);
         match self.scoring {
-            // −2·min(q, d) = |q − d| − q − d for the positive values of L1 vectors.
-            ScoringType::L1 => self.accumulate::<false>(bow, s, c, |q, d| -2.0 * q.min(d)),
+            ScoringType::L1 => self.accumulate_l1(bow, mins, limit),
             ScoringType::L2 | ScoringType::Dot | ScoringType::Kl => {
-                self.accumulate::<true>(bow, s, c, |q, d| q * d)
+                self.accumulate(bow, s, c, |q, d| q * d)
             }
-            ScoringType::ChiSquare => self.accumulate::<true>(bow, s, c, |q, d| q * d / (q + d)),
-            ScoringType::Bhattacharyya => self.accumulate::<true>(bow, s, c, |q, d| (q * d).sqrt()),
+            ScoringType::ChiSquare => self.accumulate(bow, s, c, |q, d| q * d / (q + d)),
+            ScoringType::Bhattacharyya => self.accumulate(bow, s, c, |q, d| (q * d).sqrt()),
         }
 
         let qs = QueryStats {
@@ -212,15 +244,19 @@ impl Database {
         };
         let candidates = &mut scratch.candidates;
         candidates.clear();
-        for (slot, &sum) in scratch.sums.iter().enumerate() {
+        for slot in 0..limit {
             let count = if counted { scratch.counts[slot] } else { 0 };
             let shares = if counted {
                 count >= min_common
             } else {
-                sum != 0.0
+                scratch.mins[slot] != 0.0
             };
             if shares && self.entries[slot].is_some() {
-                let (low, high) = self.bounds(sum, &self.stats[slot], &qs);
+                let (low, high) = if counted {
+                    self.bounds(scratch.sums[slot], &self.stats[slot], &qs)
+                } else {
+                    l1_bounds(scratch.mins[slot], &self.stats[slot], &qs)
+                };
                 candidates.push(Candidate {
                     low,
                     high,
@@ -239,11 +275,42 @@ impl Database {
             candidates.retain(|c| c.high >= theta);
         }
         let scoring = self.scoring;
-        for c in candidates.iter_mut() {
+        // Re-score against a dense table of the query when the vocabulary is small enough
+        // for one (the same bits as the merge, faster: `score_and_common_words_dense`). The
+        // table is all zeros between queries.
+        let table = &mut scratch.q_dense;
+        let dense = candidates.len() > 1 && self.word_count as usize <= DENSE_QUERY_MAX_WORDS;
+        if dense {
+            if table.len() < self.word_count as usize {
+                table.resize(self.word_count as usize, 0.0);
+            }
+            for &(w, q) in bow.entries() {
+                table[w as usize] = q;
+            }
+        }
+        for k in 0..candidates.len() {
+            // Candidates' vectors are cold: request the one two ahead (its first 1 KiB; the
+            // hardware prefetcher follows the rest).
+            if let Some(Some(ahead)) = candidates
+                .get(k + 2)
+                .map(|a| &self.entries[a.slot as usize])
+            {
+                crate::prefetch::slice(ahead.bow.entries(), 16);
+            }
+            let c = &mut candidates[k];
             let entry = self.entries[c.slot as usize].as_ref().expect("live slot");
-            let (score, common) = scoring.score_and_common_words(bow, &entry.bow);
+            let (score, common) = if dense {
+                scoring.score_and_common_words_dense(bow, table, &entry.bow)
+            } else {
+                scoring.score_and_common_words(bow, &entry.bow)
+            };
             c.score = score;
             c.count = common;
+        }
+        if dense {
+            for &(w, _) in bow.entries() {
+                table[w as usize] = 0.0;
+            }
         }
         let best_first = |a: &Candidate, b: &Candidate| {
             scoring
@@ -270,19 +337,22 @@ impl Database {
     #[inline]
     fn bounds(&self, sum: f64, e: &EntryStats, q: &QueryStats) -> (f64, f64) {
         let qn = &q.stats;
-        let mag = match self.scoring {
-            ScoringType::L1 => 2.0 * (qn.norm1 + e.norm1),
-            ScoringType::L2 | ScoringType::Dot => qn.norm2 * e.norm2,
-            ScoringType::ChiSquare => qn.norm1 + e.norm1,
-            ScoringType::Bhattacharyya => (qn.norm1 * e.norm1).sqrt(),
+        let n = qn.words as f64 + e.words as f64 + 8.0;
+        // Absolute error per word from values below bfloat16's normal range.
+        let a = q.max * VALUE_ABS + q.max.sqrt() * VALUE_ABS.sqrt() + VALUE_ABS;
+        let err = match self.scoring {
             ScoringType::Kl => {
-                qn.norm1 * (2.0 * qn.max_abs_ln + e.max_abs_ln + 2.0 * LOG_EPS.abs())
+                // Σc q|p| ≤ mag (module docs).
+                let mag = qn.norm1 * (2.0 * qn.max_abs_ln + e.max_abs_ln + 2.0 * LOG_EPS.abs());
+                4.0 * (VALUE_UNIT + n * F64_UNIT) * mag + e.words as f64 * a
+            }
+            // Terms of one sign (L1's −2·min(q, d) included): relative to the sum, covering
+            // the stored values' rounding, the f64 summation here and in `ScoringType::score`.
+            _ => {
+                let g = VALUE_UNIT + 2.0 * n * F64_UNIT;
+                g / (1.0 - g) * sum.abs() + e.words as f64 * a
             }
         };
-        let r = 4.0 * (F32_UNIT + (qn.words as f64 + e.words as f64 + 4.0) * F64_UNIT);
-        // Absolute error per word for values below f32's normal range (2⁻¹⁵⁰ per value).
-        let a = q.max * 2f64.powi(-149) + q.max.sqrt() * 2f64.powi(-74) + 2f64.powi(-148);
-        let err = r * mag + e.words as f64 * a;
         match self.scoring {
             ScoringType::L1 => (-(sum + err) / 2.0, -(sum - err) / 2.0),
             ScoringType::L2 => (l2_from_dot(sum - err), l2_from_dot(sum + err)),
@@ -298,7 +368,7 @@ impl Database {
     /// Adds `term(query value, posting value)` to `sums` and 1 to `counts` for every slot
     /// below `sums.len()` in the posting list of each query word, in increasing word id.
     #[inline(always)]
-    fn accumulate<const COUNT: bool>(
+    fn accumulate(
         &self,
         bow: &BowVector,
         sums: &mut [f64],
@@ -306,7 +376,81 @@ impl Database {
         term: impl Fn(f64, f64) -> f64,
     ) {
         let n = sums.len();
-        let limit = (n < self.slot_ids.len()).then_some(n);
+        self.for_each_list(bow, |q, list| {
+            if let Some(dense) = list.dense() {
+                // Absent slots hold 0, whose term is 0 under every scoring.
+                let m = dense.len().min(n);
+                for ((s, c), &d) in sums[..m].iter_mut().zip(&mut counts[..m]).zip(&dense[..m]) {
+                    *s += term(q, d as f64);
+                    *c += (d != 0.0) as u32;
+                }
+                return;
+            }
+            list.for_each_run(self.cut(n), |base, postings| {
+                let (sums, counts) = (&mut sums[base..], &mut counts[base..]);
+                for &p in postings {
+                    sums[p.offset()] += term(q, p.value() as f64);
+                    counts[p.offset()] += 1;
+                }
+            });
+        });
+    }
+
+    /// L1's phase 1: adds min(q̃, d̃) in f32 to `mins` for every slot below `n` in the
+    /// posting list of each query word, q̃ being the query value rounded to f32 (at least
+    /// f32's least subnormal, so that every term is positive). `mins` holds whole blocks of
+    /// [`BLOCK`] slots. Summing in f32 needs no conversion per posting and keeps the sums of a
+    /// 10,000-entry database within the L1 data cache; [`l1_bounds`] accounts for the
+    /// rounding.
+    #[inline(always)]
+    fn accumulate_l1(&self, bow: &BowVector, mins: &mut [f32], n: usize) {
+        // min(q̃, d) for positive, non-NaN values: one `minss`, without `f32::min`'s NaN
+        // handling.
+        #[inline(always)]
+        fn min(q: f32, d: f32) -> f32 {
+            if q < d {
+                q
+            } else {
+                d
+            }
+        }
+        self.for_each_list(bow, |q, list| {
+            let q = (q as f32).max(f32::from_bits(1));
+            if let Some(dense) = list.dense() {
+                // Absent slots hold 0: min(q̃, 0) = 0.
+                let m = dense.len().min(n);
+                for (s, &d) in mins[..m].iter_mut().zip(&dense[..m]) {
+                    *s += min(q, d);
+                }
+                return;
+            }
+            list.for_each_run(self.cut(n), |base, postings| {
+                // `mins` holds whole blocks, so this always succeeds; as a fixed-size array
+                // the block is indexed by a 16-bit offset without a bounds check.
+                let Some(block) = mins
+                    .get_mut(base..base + BLOCK)
+                    .and_then(|b| <&mut [f32; BLOCK]>::try_from(b).ok())
+                else {
+                    debug_assert!(false, "mins holds whole blocks");
+                    return;
+                };
+                for &p in postings {
+                    block[p.offset()] += min(q, p.value());
+                }
+            });
+        });
+    }
+
+    /// The slot limit to cut posting lists at when only the first `n` slots are summed.
+    #[inline]
+    fn cut(&self, n: usize) -> Option<usize> {
+        (n < self.slot_ids.len()).then_some(n)
+    }
+
+    /// Calls `f(query value, posting list)` for each query word that has a list, in
+    /// increasing word id.
+    #[inline(always)]
+    fn for_each_list(&self, bow: &BowVector, mut f: impl FnMut(f64, &PostingList)) {
         // Look every list up first (independent hash probes overlap), then walk them with the
         // list four ahead already requested (`PostingList::prefetch`: the query is bound by
         // memory latency; this took the 10,000-keyframe loop-detector query from 3.0 to
@@ -320,31 +464,29 @@ impl Database {
             if let Some(&(_, next)) = lists.get(k + 4) {
                 next.prefetch();
             }
-            if let Some(dense) = list.dense() {
-                // Absent slots hold 0, whose term is 0 under every scoring.
-                let m = dense.len().min(n);
-                if COUNT {
-                    for ((s, c), &d) in sums[..m].iter_mut().zip(&mut counts[..m]).zip(&dense[..m])
-                    {
-                        *s += term(q, d as f64);
-                        *c += (d != 0.0) as u32;
-                    }
-                } else {
-                    for (s, &d) in sums[..m].iter_mut().zip(&dense[..m]) {
-                        *s += term(q, d as f64);
-                    }
-                }
-                continue;
-            }
-            list.for_each_run(limit, |base, offsets, values| {
-                let (sums, counts) = (&mut sums[base..], &mut counts[base..]);
-                for (&o, &d) in offsets.iter().zip(values) {
-                    sums[o as usize] += term(q, d as f64);
-                    if COUNT {
-                        counts[o as usize] += 1;
-                    }
-                }
-            });
+            f(q, list);
         }
     }
+}
+
+/// Bounds of the exact L1 score of an entry whose phase-1 f32 sum of min(q̃, d̃) is `t`.
+///
+/// The exact score is P = Σc min(q, d) (= −½ Σc(|q−d| − q − d) for positive values). Each
+/// term min(q̃, d̃) is within a relative u_v of min(q, d) (min is monotone in both arguments,
+/// q̃ is within 2⁻²⁴ of q and d̃ within u_v of d), plus the absolute A = 2⁻¹³² of values below
+/// the normal ranges; f32 recursive summation of at most n positive terms (n = query words)
+/// errs by at most γₙ = nu/(1 − nu) of their sum (Higham, *Accuracy and Stability of
+/// Numerical Algorithms*, 2nd ed., §4.2). So |t − P| ≤ g·P + 2nA with g = u_v + γₙ(1 + u_v),
+/// hence |t − P| ≤ g/(1 − g)·t + 4nA. [`ScoringType::score`]'s own f64 evaluation adds
+/// 4(n_q + n_e + 4)·2⁻⁵²·(‖q‖₁ + ‖d‖₁).
+#[inline]
+fn l1_bounds(t: f32, e: &EntryStats, q: &QueryStats) -> (f64, f64) {
+    let t = t as f64;
+    let n = q.stats.words as f64;
+    let gamma = n * F32_UNIT / (1.0 - n * F32_UNIT);
+    let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
+    let f64_part =
+        4.0 * (q.stats.words as f64 + e.words as f64 + 4.0) * F64_UNIT * (q.stats.norm1 + e.norm1);
+    let err = g / (1.0 - g) * t + 4.0 * n * VALUE_ABS + f64_part;
+    (t - err, t + err)
 }
