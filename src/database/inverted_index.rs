@@ -86,6 +86,8 @@ pub(crate) struct PostingList {
     dense: Vec<f32>,
     /// Number of postings in the dense form.
     dense_count: usize,
+    /// Whether any stored value is negative (only KL's ln d − ln ε can be, for d < ε).
+    negative: bool,
 }
 
 /// A list turns dense once it holds at least this many postings…
@@ -102,6 +104,12 @@ impl PostingList {
         } else {
             self.dense_count
         }
+    }
+
+    /// Whether any stored value is negative.
+    #[inline]
+    pub fn has_negative(&self) -> bool {
+        self.negative
     }
 
     /// The dense form (value per slot, 0 = absent), when the list uses it.
@@ -130,6 +138,7 @@ impl PostingList {
     }
 
     fn push(&mut self, slot: Slot, value: f32) {
+        self.negative |= value < 0.0;
         debug_assert!(value != 0.0);
         if !self.dense.is_empty() {
             let s = slot as usize;
@@ -156,6 +165,7 @@ impl PostingList {
         }
         *self = PostingList {
             dense_count: self.postings.len(),
+            negative: self.negative,
             dense,
             ..Default::default()
         };
@@ -170,6 +180,7 @@ impl PostingList {
     }
 
     fn push_sparse(&mut self, slot: Slot, value: f32) {
+        self.negative |= value < 0.0;
         let block = slot >> 16;
         if self.postings.is_empty() {
             self.first_block = block;

@@ -28,9 +28,11 @@
 //!   summation (f32's γₙ = nu/(1 − nu), u = 2⁻²⁴, for L1, Higham, *Accuracy and Stability of
 //!   Numerical Algorithms*, §4.2; f64's for the others) and of [`ScoringType::score`]'s own
 //!   evaluation, A the absolute part;
-//! - KL (p may be negative): E = 4(u_v + (n_q + n_e + 4)·2⁻⁵²)·mag + n_e·A with
-//!   mag = ‖q‖₁(2 max|ln q| + max|ln d| + 2|ln ε|), a bound of Σc q|p|; looser, so KL
-//!   re-scores more candidates.
+//! - KL: E = 4u_v·|S|/(1 − u_v) + 4(n_q + n_e)·2⁻⁵²·mag + n_e·A, with
+//!   mag = ‖q‖₁(2 max|ln q| + max|ln d| + 2|ln ε|) (a bound of Σc q|p| and of the f64 terms'
+//!   magnitudes); when a list of the query's words holds a negative p (a value d < ε), the
+//!   first term is 4u_v·mag instead: much looser, so such queries re-score far more
+//!   candidates.
 //!
 //! With θ the N-th best lower bound, every entry of the exact top N has an upper bound ≥ θ;
 //! those candidates are re-scored with [`ScoringType::score`] on the entries' f64 vectors,
@@ -126,6 +128,8 @@ thread_local! {
 /// Magnitudes of the query vector used in the error bound.
 struct QueryStats {
     stats: EntryStats,
+    /// Whether a posting list of the query's words holds a negative value (KL only).
+    negative: bool,
     /// Largest value.
     max: f64,
     /// M: Σ q(ln q − ln ε) (KL only).
@@ -232,6 +236,11 @@ impl Database {
 
         let qs = QueryStats {
             stats: EntryStats::of(bow),
+            negative: self.scoring == ScoringType::Kl
+                && bow
+                    .entries()
+                    .iter()
+                    .any(|&(w, _)| self.index.get(w).is_some_and(|l| l.has_negative())),
             max: bow.entries().iter().map(|&(_, q)| q).fold(0.0, f64::max),
             kl_all_missing: match self.scoring {
                 ScoringType::Kl => bow
@@ -342,9 +351,15 @@ impl Database {
         let a = q.max * VALUE_ABS + q.max.sqrt() * VALUE_ABS.sqrt() + VALUE_ABS;
         let err = match self.scoring {
             ScoringType::Kl => {
-                // Σc q|p| ≤ mag (module docs).
+                // mag bounds Σc q|p| and the magnitudes of `ScoringType::score`'s terms.
                 let mag = qn.norm1 * (2.0 * qn.max_abs_ln + e.max_abs_ln + 2.0 * LOG_EPS.abs());
-                4.0 * (VALUE_UNIT + n * F64_UNIT) * mag + e.words as f64 * a
+                let values = if q.negative {
+                    VALUE_UNIT * mag
+                } else {
+                    // Every p̃ ≥ 0: relative to the sum.
+                    VALUE_UNIT / (1.0 - VALUE_UNIT) * sum.abs()
+                };
+                4.0 * values + 4.0 * n * F64_UNIT * mag + e.words as f64 * a
             }
             // Terms of one sign (L1's −2·min(q, d) included): relative to the sum, covering
             // the stored values' rounding, the f64 summation here and in `ScoringType::score`.
