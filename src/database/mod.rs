@@ -57,13 +57,11 @@ struct Entry {
     features: Option<FeatureVector>,
 }
 
-/// Per-entry magnitudes used to bound the error of the f32 postings (see [`query`]).
+/// Per-entry magnitudes used to bound the error of the stored posting values (see [`query`]).
 #[derive(Clone, Copy, Debug, Default)]
 struct EntryStats {
     /// Σ|dᵢ|.
     norm1: f64,
-    /// √Σdᵢ².
-    norm2: f64,
     /// max |ln dᵢ|.
     max_abs_ln: f64,
     /// Number of words.
@@ -78,10 +76,8 @@ impl EntryStats {
         };
         for &(_, d) in bow.entries() {
             s.norm1 += d.abs();
-            s.norm2 += d * d;
             s.max_abs_ln = s.max_abs_ln.max(d.ln().abs());
         }
-        s.norm2 = s.norm2.sqrt();
         s
     }
 }

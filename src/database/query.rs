@@ -4,8 +4,8 @@
 //! **Phase 1 (accumulate).** For each query word (value q), the word's posting list is walked
 //! and a per-entry accumulator (a dense array indexed by slot, reused across queries through a
 //! per-thread scratch buffer) gets the word's term, computed from the posting's stored value
-//! d̃ (bfloat16 in sparse lists, f32 in dense ones, see
-//! [`inverted_index`](super::inverted_index)):
+//! d̃ (bfloat16 in sparse lists, f32 in dense ones; see the crate-private `inverted_index`
+//! module):
 //!
 //! | scoring | term per common word | score from the sum S |
 //! |---|---|---|
@@ -128,7 +128,7 @@ thread_local! {
 /// Magnitudes of the query vector used in the error bound.
 struct QueryStats {
     stats: EntryStats,
-    /// Whether a posting list of the query's words holds a negative value (KL only).
+    /// Whether a posting list of the query's words holds a negative value (only KL's can).
     negative: bool,
     /// Largest value.
     max: f64,
@@ -160,7 +160,8 @@ impl Database {
     /// is not in (0, [`MAX_VALUE`](super::MAX_VALUE)].
     ///
     /// Cost: O(Σ over the query's words of their posting-list lengths + entries), plus one
-    /// O(|q| + |d|) merge per re-scored candidate (see the [module docs](self)).
+    /// O(|d|) exact re-scoring per candidate the bounds cannot separate (O(|q| + |d|) under
+    /// KL; see the [module docs](self)).
     pub fn query(
         &self,
         bow: &BowVector,
@@ -225,22 +226,22 @@ impl Database {
             mins[..limit].fill(0.0);
         }
         let (s, c) = (&mut sums[..], &mut counts[..]);
-        match self.scoring {
-            ScoringType::L1 => self.accumulate_l1(bow, mins, limit),
+        // Whether a list of the query's words holds a negative value (L1's never do).
+        let negative = match self.scoring {
+            ScoringType::L1 => {
+                self.accumulate_l1(bow, mins, limit);
+                false
+            }
             ScoringType::L2 | ScoringType::Dot | ScoringType::Kl => {
                 self.accumulate(bow, s, c, |q, d| q * d)
             }
             ScoringType::ChiSquare => self.accumulate(bow, s, c, |q, d| q * d / (q + d)),
             ScoringType::Bhattacharyya => self.accumulate(bow, s, c, |q, d| (q * d).sqrt()),
-        }
+        };
 
         let qs = QueryStats {
             stats: EntryStats::of(bow),
-            negative: self.scoring == ScoringType::Kl
-                && bow
-                    .entries()
-                    .iter()
-                    .any(|&(w, _)| self.index.get(w).is_some_and(|l| l.has_negative())),
+            negative,
             max: bow.entries().iter().map(|&(_, q)| q).fold(0.0, f64::max),
             kl_all_missing: match self.scoring {
                 ScoringType::Kl => bow
@@ -261,11 +262,12 @@ impl Database {
                 scratch.mins[slot] != 0.0
             };
             if shares && self.entries[slot].is_some() {
-                let (low, high) = if counted {
-                    self.bounds(scratch.sums[slot], &self.stats[slot], &qs)
+                let sum = if counted {
+                    scratch.sums[slot]
                 } else {
-                    l1_bounds(scratch.mins[slot], &self.stats[slot], &qs)
+                    scratch.mins[slot] as f64
                 };
+                let (low, high) = self.bounds(sum, &self.stats[slot], &qs);
                 candidates.push(Candidate {
                     low,
                     high,
@@ -342,7 +344,16 @@ impl Database {
     }
 
     /// Bounds of the exact goodness (score, or −score for KL) of an entry whose phase-1 sum
-    /// is `sum` (see the module docs for the bound).
+    /// is `sum` (under L1 the f32 sum of min(q̃, d̃); see the module docs for the bound).
+    ///
+    /// L1: the exact score is P = Σc min(q, d) (= −½ Σc(|q−d| − q − d) for positive values).
+    /// Each term min(q̃, d̃) is within a relative u_v of min(q, d) (min is monotone in both
+    /// arguments, q̃ is within 2⁻²⁴ of q and d̃ within u_v of d), plus the absolute A = 2⁻¹³²
+    /// of values below the normal ranges; f32 recursive summation of at most n positive terms
+    /// (n = query words) errs by at most γₙ = nu/(1 − nu) of their sum (Higham, *Accuracy and
+    /// Stability of Numerical Algorithms*, 2nd ed., §4.2). So |t − P| ≤ g·P + 2nA with
+    /// g = u_v + γₙ(1 + u_v), hence |t − P| ≤ g/(1 − g)·t + 4nA. [`ScoringType::score`]'s own
+    /// f64 evaluation adds 4(n_q + n_e + 4)·2⁻⁵²·(‖q‖₁ + ‖d‖₁).
     #[inline]
     fn bounds(&self, sum: f64, e: &EntryStats, q: &QueryStats) -> (f64, f64) {
         let qn = &q.stats;
@@ -350,6 +361,13 @@ impl Database {
         // Absolute error per word from values below bfloat16's normal range.
         let a = q.max * VALUE_ABS + q.max.sqrt() * VALUE_ABS.sqrt() + VALUE_ABS;
         let err = match self.scoring {
+            ScoringType::L1 => {
+                let nq = qn.words as f64;
+                let gamma = nq * F32_UNIT / (1.0 - nq * F32_UNIT);
+                let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
+                let f64_part = 4.0 * (nq + e.words as f64 + 4.0) * F64_UNIT * (qn.norm1 + e.norm1);
+                g / (1.0 - g) * sum + 4.0 * nq * VALUE_ABS + f64_part
+            }
             ScoringType::Kl => {
                 // mag bounds Σc q|p| and the magnitudes of `ScoringType::score`'s terms.
                 let mag = qn.norm1 * (2.0 * qn.max_abs_ln + e.max_abs_ln + 2.0 * LOG_EPS.abs());
@@ -361,27 +379,29 @@ impl Database {
                 };
                 4.0 * values + 4.0 * n * F64_UNIT * mag + e.words as f64 * a
             }
-            // Terms of one sign (L1's −2·min(q, d) included): relative to the sum, covering
-            // the stored values' rounding, the f64 summation here and in `ScoringType::score`.
+            // Non-negative terms: relative to the sum, covering the stored values' rounding,
+            // the f64 summation here and in `ScoringType::score`.
             _ => {
                 let g = VALUE_UNIT + 2.0 * n * F64_UNIT;
                 g / (1.0 - g) * sum.abs() + e.words as f64 * a
             }
         };
         match self.scoring {
-            ScoringType::L1 => (-(sum + err) / 2.0, -(sum - err) / 2.0),
             ScoringType::L2 => (l2_from_dot(sum - err), l2_from_dot(sum + err)),
             ScoringType::ChiSquare => (2.0 * (sum - err), 2.0 * (sum + err)),
             ScoringType::Kl => {
                 let kl = q.kl_all_missing - sum;
                 (-(kl + err), -(kl - err))
             }
-            ScoringType::Bhattacharyya | ScoringType::Dot => (sum - err, sum + err),
+            ScoringType::L1 | ScoringType::Bhattacharyya | ScoringType::Dot => {
+                (sum - err, sum + err)
+            }
         }
     }
 
     /// Adds `term(query value, posting value)` to `sums` and 1 to `counts` for every slot
     /// below `sums.len()` in the posting list of each query word, in increasing word id.
+    /// Returns whether any of those lists holds a negative value.
     #[inline(always)]
     fn accumulate(
         &self,
@@ -389,9 +409,11 @@ impl Database {
         sums: &mut [f64],
         counts: &mut [u32],
         term: impl Fn(f64, f64) -> f64,
-    ) {
+    ) -> bool {
         let n = sums.len();
+        let mut negative = false;
         self.for_each_list(bow, |q, list| {
+            negative |= list.has_negative();
             if let Some(dense) = list.dense() {
                 // Absent slots hold 0, whose term is 0 under every scoring.
                 let m = dense.len().min(n);
@@ -409,14 +431,15 @@ impl Database {
                 }
             });
         });
+        negative
     }
 
     /// L1's phase 1: adds min(q̃, d̃) in f32 to `mins` for every slot below `n` in the
     /// posting list of each query word, q̃ being the query value rounded to f32 (at least
     /// f32's least subnormal, so that every term is positive). `mins` holds whole blocks of
     /// [`BLOCK`] slots. Summing in f32 needs no conversion per posting and keeps the sums of a
-    /// 10,000-entry database within the L1 data cache; [`l1_bounds`] accounts for the
-    /// rounding.
+    /// 10,000-entry database within the L1 data cache; [`bounds`](Self::bounds) accounts for
+    /// the rounding.
     #[inline(always)]
     fn accumulate_l1(&self, bow: &BowVector, mins: &mut [f32], n: usize) {
         // min(q̃, d) for positive, non-NaN values: one `minss`, without `f32::min`'s NaN
@@ -482,26 +505,4 @@ impl Database {
             f(q, list);
         }
     }
-}
-
-/// Bounds of the exact L1 score of an entry whose phase-1 f32 sum of min(q̃, d̃) is `t`.
-///
-/// The exact score is P = Σc min(q, d) (= −½ Σc(|q−d| − q − d) for positive values). Each
-/// term min(q̃, d̃) is within a relative u_v of min(q, d) (min is monotone in both arguments,
-/// q̃ is within 2⁻²⁴ of q and d̃ within u_v of d), plus the absolute A = 2⁻¹³² of values below
-/// the normal ranges; f32 recursive summation of at most n positive terms (n = query words)
-/// errs by at most γₙ = nu/(1 − nu) of their sum (Higham, *Accuracy and Stability of
-/// Numerical Algorithms*, 2nd ed., §4.2). So |t − P| ≤ g·P + 2nA with g = u_v + γₙ(1 + u_v),
-/// hence |t − P| ≤ g/(1 − g)·t + 4nA. [`ScoringType::score`]'s own f64 evaluation adds
-/// 4(n_q + n_e + 4)·2⁻⁵²·(‖q‖₁ + ‖d‖₁).
-#[inline]
-fn l1_bounds(t: f32, e: &EntryStats, q: &QueryStats) -> (f64, f64) {
-    let t = t as f64;
-    let n = q.stats.words as f64;
-    let gamma = n * F32_UNIT / (1.0 - n * F32_UNIT);
-    let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
-    let f64_part =
-        4.0 * (q.stats.words as f64 + e.words as f64 + 4.0) * F64_UNIT * (q.stats.norm1 + e.norm1);
-    let err = g / (1.0 - g) * t + 4.0 * n * VALUE_ABS + f64_part;
-    (t - err, t + err)
 }
