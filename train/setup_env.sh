@@ -25,8 +25,16 @@ if [[ ! -x "$venv/bin/python" ]]; then
     echo "setup_env: creating $venv"
     "$python" -m venv "$venv"
 fi
-"$venv/bin/python" -m pip install --disable-pip-version-check -q --upgrade pip
-echo "setup_env: installing $(grep -cv '^#' "$req") pinned packages (torch pulls ~2.8 GB of wheels)"
-"$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$req"
+pip=("$venv/bin/python" -m pip --disable-pip-version-check)
+retry="$repo/scripts/retry"
+"$retry" 4 "${pip[@]}" install -q --retries 10 --upgrade pip
+# Download first, into a wheelhouse inside the venv, then install from it offline: a dropped
+# connection costs one more try of the files not yet fetched, never the whole ~2.8 GB.
+wheels="$venv/.wheelhouse"
+echo "setup_env: fetching $(grep -cv '^#' "$req") pinned packages and their dependencies (torch pulls ~2.8 GB of wheels)"
+"$retry" 5 "${pip[@]}" download -q --retries 10 --timeout 60 --resume-retries 10 \
+    --only-binary=:all: -d "$wheels" -r "$req"
+"${pip[@]}" install -q --no-index --find-links "$wheels" -r "$req"
+rm -rf "$wheels"
 "$venv/bin/python" -c "import torch, onnx, onnxruntime; print('setup_env: torch', torch.__version__, 'onnx', onnx.__version__, 'onnxruntime', onnxruntime.__version__)"
 echo "$want_hash" > "$marker"
