@@ -21,6 +21,7 @@
 
 use rayon::prelude::*;
 
+use super::floor::floor_f64;
 use super::ground::ground_sample;
 use super::materials::{Channel, Exposure, Family, MaterialId};
 use super::raycast::Accel;
@@ -264,7 +265,7 @@ impl TexelGrid {
 
 #[inline]
 fn split(x: f64) -> (i64, f64) {
-    let f = x.floor();
+    let f = floor_f64(x);
     (f as i64, x - f)
 }
 
@@ -292,8 +293,8 @@ impl TileIndex {
     /// The grid of the tile containing (x, y), if any.
     #[inline]
     pub fn at(&self, x: f64, y: f64) -> Option<u32> {
-        let i = ((x - self.x0) / TILE).floor();
-        let j = ((y - self.y0) / TILE).floor();
+        let i = floor_f64((x - self.x0) / TILE);
+        let j = floor_f64((y - self.y0) / TILE);
         if i < 0.0 || j < 0.0 || i >= self.ntx as f64 || j >= self.nty as f64 {
             return None;
         }
@@ -513,8 +514,8 @@ impl Atlas {
             by1 = by1.max(p[1]);
         }
         let margin = 180.0;
-        let tx0 = ((bx0 - margin) / TILE).floor() * TILE;
-        let ty0 = ((by0 - margin) / TILE).floor() * TILE;
+        let tx0 = floor_f64((bx0 - margin) / TILE) * TILE;
+        let ty0 = floor_f64((by0 - margin) / TILE) * TILE;
         let ntx = (((bx1 + margin - tx0) / TILE).ceil() as usize).max(1);
         let nty = (((by1 + margin - ty0) / TILE).ceil() as usize).max(1);
         let tile_specs: Vec<(usize, f64, f64, f64)> = (0..ntx * nty)

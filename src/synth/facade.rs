@@ -4,6 +4,7 @@
 //! Each window gets a tag (a hash of building, face, column and floor) that the renderer uses
 //! for the room-to-room spread of indoor temperature.
 
+use super::floor::floor_f64;
 use super::materials::Family;
 use super::pattern::{band, detail, stripes, Sample};
 use super::rng::{fbm2, hash32};
@@ -26,17 +27,23 @@ pub fn facade_sample(
     let salt = (b.salt as u32) ^ ((b.salt >> 32) as u32);
     let fp = fu.max(fz);
     // Wall texture: base value, stains, joints.
-    let stain = (fbm2(
-        seed ^ salt ^ face as u32,
-        (u / 3.0) as f32,
-        (z / 3.0) as f32,
-    ) - 0.5)
-        * detail(3.0, fp);
+    // The stain noise only where it shows (a zero detail makes the stain ±0 either way).
+    let d = detail(3.0, fp);
+    let stain = if d > 0.0 {
+        (fbm2(
+            seed ^ salt ^ face as u32,
+            (u / 3.0) as f32,
+            (z / 3.0) as f32,
+        ) - 0.5)
+            * d
+    } else {
+        0.0
+    };
     let mut wall = st.wall_mix + 0.45 * stain;
     if st.joints {
         let joint = match st.wall {
             Family::Brick => {
-                let course = (z / 0.075).floor();
+                let course = floor_f64(z / 0.075);
                 let off = if (course as i64) % 2 == 0 {
                     0.0
                 } else {
@@ -69,7 +76,7 @@ pub fn facade_sample(
             let bay = 6.0;
             let pier = stripes(u, bay, 0.6 / bay, -0.3, fu);
             let glass = band(z, 0.3, st.ground_h - 0.95, fz) * (1.0 - pier);
-            let shop = (u / bay).floor() as i64 as u32;
+            let shop = floor_f64(u / bay) as i64 as u32;
             let tag = hash32(salt ^ hash32(shop ^ (face as u32) << 20));
             s = s.overlay(st.glass, 0.2, glass);
             s.tag = tag | 1;
@@ -81,7 +88,7 @@ pub fn facade_sample(
         }
         return windows(s, b, face, face_len, u, z, 0.0, st.ground_h, fu, fz, salt);
     }
-    let floor = ((z - st.ground_h) / st.floor_h).floor();
+    let floor = floor_f64((z - st.ground_h) / st.floor_h);
     let z0 = st.ground_h + floor * st.floor_h;
     // Floor-slab band.
     let slab = band(z - z0, 0.0, 0.3, fz);
@@ -91,7 +98,7 @@ pub fn facade_sample(
             - (1.0 - stripes(u, 1.5, 0.08 / 1.5, -0.04, fu)) * (1.0 - band(z - z0, 0.0, 0.35, fz));
         let tag = hash32(
             salt ^ hash32(
-                ((u / 1.5).floor() as i64 as u32) ^ ((floor as u32) << 12) ^ (face as u32) << 24,
+                (floor_f64(u / 1.5) as i64 as u32) ^ ((floor as u32) << 12) ^ (face as u32) << 24,
             ),
         );
         let mut s = Sample::plain(Family::Cladding, 0.3).overlay(st.glass, 0.8, 1.0 - mullion);
@@ -116,12 +123,12 @@ fn windows(
     salt: u32,
 ) -> Sample {
     let st = &b.style;
-    let n = ((face_len - 1.0) / st.win_spacing).floor();
+    let n = floor_f64((face_len - 1.0) / st.win_spacing);
     if n < 1.0 || floor_h < st.sill + 0.5 {
         return s;
     }
     let margin = 0.5 * (face_len - n * st.win_spacing);
-    let col = ((u - margin) / st.win_spacing).floor();
+    let col = floor_f64((u - margin) / st.win_spacing);
     if col < 0.0 || col >= n {
         return s;
     }

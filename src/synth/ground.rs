@@ -7,6 +7,7 @@
 //! 6 m off; double yellow centre lines 0.15 m each, 0.16 m apart; zebra stripes 0.5 m on
 //! 0.5 m off over 3.5 m; stop line 0.45 m; parking bays 6 m; manhole lids 0.7 m across.
 
+use super::floor::floor_f64;
 use super::materials::Family;
 use super::pattern::{band, detail, disc, stripes, Sample};
 use super::rng::{fbm2, hash32, noise2, unit32};
@@ -25,13 +26,17 @@ fn asphalt(
     lane_w: f64,
     fp: f64,
 ) -> f32 {
+    // Each texture term is evaluated only where its detail is not zero: a zero detail makes
+    // the term ±0, which leaves the sum unchanged (here and below).
+    let d6 = detail(6.0, fp);
     let mut mix = 0.3
-        + 0.5
-            * (fbm2(seed ^ 0x51, (x / 6.0) as f32, (y / 6.0) as f32) - 0.5)
-            * 2.0
-            * detail(6.0, fp);
+        + if d6 > 0.0 {
+            0.5 * (fbm2(seed ^ 0x51, (x / 6.0) as f32, (y / 6.0) as f32) - 0.5) * 2.0 * d6
+        } else {
+            0.0
+        };
     // Repairs: one candidate rectangle per 11 m of street.
-    let cell = (along / 11.0).floor();
+    let cell = floor_f64(along / 11.0);
     let h = hash32(salt ^ hash32(cell as i32 as u32 ^ 0x9e37));
     if h.is_multiple_of(3) {
         let u0 = cell * 11.0 + 1.0 + unit32(h) as f64 * 5.0;
@@ -43,7 +48,7 @@ fn asphalt(
         mix += cov * (target - mix);
     }
     // Utility trenches: long narrow strips, one candidate per 60 m.
-    let cell = (along / 60.0).floor();
+    let cell = floor_f64(along / 60.0);
     let h = hash32(salt ^ 0x7e ^ hash32(cell as i32 as u32));
     if h.is_multiple_of(2) {
         let u0 = cell * 60.0 + unit32(h) as f64 * 30.0;
@@ -53,9 +58,12 @@ fn asphalt(
         mix += cov * (0.9 - mix);
     }
     // Crack seals: thin tar lines along a level set of a noise field.
-    let n = fbm2(seed ^ 0xc4ac, (x / 3.5) as f32, (y / 3.5) as f32) as f64;
-    let crack = band(n, 0.495, 0.505, (fp / 3.5 * 0.6).max(1e-4)) * detail(0.4, fp);
-    mix += crack * (1.0 - mix);
+    let d04 = detail(0.4, fp);
+    if d04 > 0.0 {
+        let n = fbm2(seed ^ 0xc4ac, (x / 3.5) as f32, (y / 3.5) as f32) as f64;
+        let crack = band(n, 0.495, 0.505, (fp / 3.5 * 0.6).max(1e-4)) * d04;
+        mix += crack * (1.0 - mix);
+    }
     // Faint polished wheel tracks 0.75 m either side of each lane centre.
     let in_lane = (lat.abs() / lane_w).fract() * lane_w - 0.5 * lane_w;
     mix -= 0.06 * band(in_lane.abs(), 0.55, 0.95, fp);
@@ -158,7 +166,7 @@ fn carriageway(
         }
     }
     // Drain gratings 0.4 × 0.9 m at the kerb, one candidate per 25 m and side.
-    let cell = (along / 25.0).floor();
+    let cell = floor_f64(along / 25.0);
     let h = hash32(salt ^ 0xd7a ^ hash32(cell as i32 as u32));
     if h.is_multiple_of(2) {
         let cu = cell * 25.0 + 3.0 + unit32(h) as f64 * 19.0;
@@ -167,7 +175,7 @@ fn carriageway(
         s = s.overlay(Family::Iron, 0.0, c);
     }
     // Manhole lids: at most one per 23 m of street, in a lane.
-    let cell = (along / 23.0).floor();
+    let cell = floor_f64(along / 23.0);
     let h = hash32(salt ^ 0xa11 ^ hash32(cell as i32 as u32));
     if h.is_multiple_of(2) {
         let cu = cell * 23.0 + 4.0 + unit32(h) as f64 * 15.0;
@@ -185,9 +193,9 @@ fn sidewalk(seed: u32, st: &Street, lat_in: f64, along: f64, fp_lat: f64, fp_alo
     match st.sidewalk {
         Family::Pavers => {
             // Pavers 0.2 × 0.1 m in running bond; joints 1 cm, per-paver colour.
-            let row = (lat_in / 0.1).floor();
+            let row = floor_f64(lat_in / 0.1);
             let off = if (row as i64) % 2 == 0 { 0.0 } else { 0.1 };
-            let col = ((along + off) / 0.2).floor();
+            let col = floor_f64((along + off) / 0.2);
             let h = hash32(seed ^ hash32(row as i64 as u32 ^ hash32(col as i64 as u32)));
             let paver = 0.3 + 0.6 * unit32(h);
             let d = detail(0.2, fp);
@@ -203,8 +211,12 @@ fn sidewalk(seed: u32, st: &Street, lat_in: f64, along: f64, fp_lat: f64, fp_alo
             let joint = 1.0
                 - (1.0 - stripes(lat_in, 1.5, 0.01, -0.0075, fp_lat))
                     * (1.0 - stripes(along, 1.5, 0.01, -0.0075, fp_along));
-            let stain = (fbm2(seed ^ 0x77, (lat_in / 2.0) as f32, (along / 2.0) as f32) - 0.5)
-                * detail(2.0, fp);
+            let d = detail(2.0, fp);
+            let stain = if d > 0.0 {
+                (fbm2(seed ^ 0x77, (lat_in / 2.0) as f32, (along / 2.0) as f32) - 0.5) * d
+            } else {
+                0.0
+            };
             Sample::plain(Family::Concrete, 0.35 + 0.5 * stain + 0.6 * joint)
         }
     }
@@ -214,8 +226,13 @@ fn lot(seed: u32, town: &Town, x: f64, y: f64, fp: f64) -> Sample {
     let kind = town.block_at(x, y).map(|b| b.lot).unwrap_or(Lot::Lawn);
     match kind {
         Lot::Lawn => {
-            let n = fbm2(seed ^ 0x6a, (x / 4.0) as f32, (y / 4.0) as f32);
-            Sample::plain(Family::Grass, 0.5 + (n - 0.5) * 1.6 * detail(4.0, fp))
+            let d = detail(4.0, fp);
+            let n = if d > 0.0 {
+                (fbm2(seed ^ 0x6a, (x / 4.0) as f32, (y / 4.0) as f32) - 0.5) * 1.6 * d
+            } else {
+                0.0
+            };
+            Sample::plain(Family::Grass, 0.5 + n)
         }
         Lot::Plaza => {
             let joint = 1.0
@@ -269,11 +286,13 @@ pub fn ground_sample(town: &Town, x: f64, y: f64, fpx: f64, fpy: f64) -> Sample 
     }
     let e2 = e - KERB;
     if e2 < st.verge_w {
-        let n = fbm2(seed ^ 0x6b, (x / 2.0) as f32, (y / 2.0) as f32);
-        return Sample::plain(
-            Family::Grass,
-            0.55 + (n - 0.5) * 1.2 * detail(2.0, fp_lat.max(fp_along)),
-        );
+        let d = detail(2.0, fp_lat.max(fp_along));
+        let n = if d > 0.0 {
+            (fbm2(seed ^ 0x6b, (x / 2.0) as f32, (y / 2.0) as f32) - 0.5) * 1.2 * d
+        } else {
+            0.0
+        };
+        return Sample::plain(Family::Grass, 0.55 + n);
     }
     let e3 = e2 - st.verge_w;
     if e3 < st.sidewalk_w {

@@ -36,6 +36,7 @@
 pub mod atlas;
 pub mod contact_sheet;
 pub mod facade;
+mod floor;
 pub mod ground;
 pub mod materials;
 pub mod params;

@@ -10,6 +10,7 @@
 //! W(x) = P·δ·⌊x/P⌋ + min(frac(x/P)·P, δP), so its mean over [x − w/2, x + w/2] is
 //! (W(x + w/2) − W(x − w/2))/w.
 
+use super::floor::floor_f64;
 use super::materials::Family;
 
 /// What covers one surface point.
@@ -63,7 +64,7 @@ impl Sample {
 #[inline]
 fn square_integral(x: f64, period: f64, duty: f64) -> f64 {
     let q = x / period;
-    let fl = q.floor();
+    let fl = floor_f64(q);
     period * duty * fl + ((q - fl) * period).min(duty * period)
 }
 

@@ -394,13 +394,25 @@ fn canopy_hit(
         let q = [(p[0] - c[0]) / a, (p[1] - c[1]) / a, (p[2] - c[2]) / b];
         let r2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
         let thr = 0.2 + 0.6 * (r2 * r2 * r2).min(1.0);
-        let dens =
-            0.6 * noise3(
+        let branch = 0.6
+            * noise3(
                 seed ^ 0x1eaf,
                 ((p[0] + sway[0]) / 0.9) as f32,
                 ((p[1] + sway[1]) / 0.9) as f32,
                 ((p[2] + sway[2]) / 0.9) as f32,
-            ) + 0.4
+            );
+        // The leaf octave decides only when the branch octave alone does not: the density
+        // branch + 0.4·n lies in [branch, branch + 0.4·(1 + 2⁻¹⁶)] (n ≤ 1 up to rounding of the
+        // interpolation, and f32 rounding is monotone), so either bound may settle the test
+        // with the same outcome as the full sum, and the output is unchanged.
+        if branch as f64 > thr {
+            return Some((t, k as u8));
+        }
+        if (branch + 0.4 * (1.0 + 1.0 / 65_536.0)) as f64 <= thr {
+            continue;
+        }
+        let dens = branch
+            + 0.4
                 * noise3(
                     leaves ^ 0x2eaf,
                     (p[0] / 0.28) as f32,
@@ -702,6 +714,13 @@ impl Ctx<'_> {
                 let s = slopes[r];
                 let hit = match shape {
                     Shape::Spheroid { c, a, b } => {
+                        // The march can only return a t beyond the spheroid's entry, which is
+                        // beyond its footprint's entry `ti` (up to rounding, far below 1 mm):
+                        // when the ray already stops nearer (the ground, or an object of the
+                        // bin before this one), the canopy cannot win and is not marched.
+                        if hits[r].t <= (ti - 1e-3) as f32 {
+                            continue;
+                        }
                         let sc = self.scene;
                         canopy_hit(
                             c,

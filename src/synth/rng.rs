@@ -18,6 +18,8 @@
 //! No crate is used: the world needs *counter-based* reproducibility (value = f(seed, index))
 //! rather than a stream, and these few lines are cheaper than adapting a stream generator.
 
+use super::floor::floor_f32;
+
 /// One SplitMix64 output for input `x` (a bijective 64-bit mix).
 #[inline]
 pub(crate) fn mix64(x: u64) -> u64 {
@@ -153,7 +155,7 @@ fn lattice3(seed: u32, ix: i32, iy: i32, iz: i32) -> f32 {
 /// 2-D value noise in [0, 1] with unit lattice spacing.
 #[inline]
 pub(crate) fn noise2(seed: u32, x: f32, y: f32) -> f32 {
-    let (fx, fy) = (x.floor(), y.floor());
+    let (fx, fy) = (floor_f32(x), floor_f32(y));
     let (ix, iy) = (fx as i32, fy as i32);
     let (tx, ty) = (fade(x - fx), fade(y - fy));
     let a = lattice2(seed, ix, iy);
@@ -168,7 +170,7 @@ pub(crate) fn noise2(seed: u32, x: f32, y: f32) -> f32 {
 /// 3-D value noise in [0, 1] with unit lattice spacing.
 #[inline]
 pub(crate) fn noise3(seed: u32, x: f32, y: f32, z: f32) -> f32 {
-    let (fx, fy, fz) = (x.floor(), y.floor(), z.floor());
+    let (fx, fy, fz) = (floor_f32(x), floor_f32(y), floor_f32(z));
     let (ix, iy, iz) = (fx as i32, fy as i32, fz as i32);
     let (tx, ty, tz) = (fade(x - fx), fade(y - fy), fade(z - fz));
     let mut layer = [0.0f32; 2];

@@ -178,13 +178,22 @@ impl Sensor {
         let r = (k.len() / 2) as i64;
         // Separable blur with clamped borders.
         let mut tmp = vec![0.0f32; w * h];
+        // Away from the borders the taps need no clamping; the sums run in the same order
+        // either way, so the values are the same.
+        let inner = |n: usize, at: usize| at >= r as usize && at + (r as usize) < n;
         tmp.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             let src = &radiance[v * w..(v + 1) * w];
             for (u, out) in row.iter_mut().enumerate() {
                 let mut acc = 0.0;
-                for (i, &kv) in k.iter().enumerate() {
-                    let uu = (u as i64 + i as i64 - r).clamp(0, w as i64 - 1) as usize;
-                    acc += kv * src[uu];
+                if inner(w, u) {
+                    for (&kv, &x) in k.iter().zip(&src[u - r as usize..]) {
+                        acc += kv * x;
+                    }
+                } else {
+                    for (i, &kv) in k.iter().enumerate() {
+                        let uu = (u as i64 + i as i64 - r).clamp(0, w as i64 - 1) as usize;
+                        acc += kv * src[uu];
+                    }
                 }
                 *out = acc;
             }
@@ -199,11 +208,19 @@ impl Sensor {
         let fseed = (hash(&[self.seed, 6, frame]) >> 32) as u32;
         let mut out = vec![0u16; w * h];
         out.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+            let rows_inner = inner(h, v);
             for u in 0..w {
                 let mut acc = 0.0;
-                for (i, &kv) in k.iter().enumerate() {
-                    let vv = (v as i64 + i as i64 - r).clamp(0, h as i64 - 1) as usize;
-                    acc += kv * tmp[vv * w + u];
+                if rows_inner {
+                    let top = (v - r as usize) * w + u;
+                    for (i, &kv) in k.iter().enumerate() {
+                        acc += kv * tmp[top + i * w];
+                    }
+                } else {
+                    for (i, &kv) in k.iter().enumerate() {
+                        let vv = (v as i64 + i as i64 - r).clamp(0, h as i64 - 1) as usize;
+                        acc += kv * tmp[vv * w + u];
+                    }
                 }
                 let idx = v * w + u;
                 let n = self
@@ -216,15 +233,56 @@ impl Sensor {
                     + col_drift[u]
                     + self.row_fpn[v]
                     + noise * n;
-                row[u] = c.round().clamp(0.0, 16383.0) as u16;
+                row[u] = count_of(c);
             }
         });
         out
     }
 }
 
+/// `c.round().clamp(0.0, 16383.0) as u16` (round half away from zero, NaN to 0), without the
+/// libm call `roundf` is on the x86-64 baseline: truncation and the exact fraction `c − ⌊c⌋`.
+#[inline]
+fn count_of(c: f32) -> u16 {
+    if c >= 16383.0 {
+        16383
+    } else if c > 0.0 {
+        let t = c as u32;
+        (t + u32::from(c - t as f32 >= 0.5)) as u16
+    } else {
+        0 // negative, zero or NaN
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn count_of_is_round_then_clamp() {
+        let mut bits = 0u32;
+        for _ in 0..3_000_000 {
+            let c = f32::from_bits(bits);
+            assert_eq!(
+                super::count_of(c),
+                c.round().clamp(0.0, 16383.0) as u16,
+                "{c:e}"
+            );
+            bits = bits.wrapping_add(1_431);
+        }
+        for i in -10..=16_400 * 4 {
+            for c in [
+                i as f32 * 0.25,
+                i as f32 * 0.25 + 1e-3,
+                i as f32 * 0.25 - 1e-3,
+            ] {
+                assert_eq!(
+                    super::count_of(c),
+                    c.round().clamp(0.0, 16383.0) as u16,
+                    "{c:e}"
+                );
+            }
+        }
+    }
+
     use super::*;
 
     fn flat(sensor: &Sensor, l: f32, t: f64, frame: u64) -> Vec<u16> {
