@@ -2,9 +2,10 @@
 //! vocabulary (protocol in `synth_phenomenon/measure.rs`): afternoon queries find their place
 //! in the morning database, evening queries against morning + afternoon do clearly worse.
 //!
-//! Heavy (two 1 km worlds at three times, ORB on ~3000 frames, a k10 L5 vocabulary; about
-//! 15 minutes on 2 cores): `#[ignore]`d, and it only measures when `TVPR_SYNTH_PHENOMENON=1`,
-//! because CI runs the ignored tests and this one alone would take half its 30-minute budget:
+//! Heavy (two 1 km worlds at three times, ORB on ~3000 frames, a k10 L5 vocabulary; 3 m 22 s
+//! on 2 cores on 12 December 2026, 15 minutes before the renderer got faster): `#[ignore]`d,
+//! and it only measures when `TVPR_SYNTH_PHENOMENON=1`, because CI runs the ignored tests and
+//! this check fails today (below), which would hide every other result of a CI run:
 //! `TVPR_SYNTH_PHENOMENON=1 cargo test --release --test synth_phenomenon -- --ignored --nocapture`.
 //!
 //! **It currently fails**: on 12 December 2026 it measured 0.722 (afternoon → morning) and
@@ -18,7 +19,7 @@ mod measure;
 #[ignore = "heavy: generates two 1 km worlds (run in release)"]
 fn evening_queries_are_clearly_worse_than_afternoon_queries() {
     if std::env::var_os("TVPR_SYNTH_PHENOMENON").is_none() {
-        eprintln!("set TVPR_SYNTH_PHENOMENON=1 to run this 15-minute check");
+        eprintln!("set TVPR_SYNTH_PHENOMENON=1 to run this 4-minute check");
         return;
     }
     let dir = tempfile::tempdir().unwrap();
