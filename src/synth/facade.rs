@@ -6,7 +6,7 @@
 
 use super::floor::floor_f64;
 use super::materials::Family;
-use super::pattern::{band, detail, stripes, Sample};
+use super::pattern::{band, stripes, with_detail, Sample};
 use super::rng::{fbm2, hash32};
 use super::scene::Building;
 
@@ -27,18 +27,14 @@ pub fn facade_sample(
     let salt = (b.salt as u32) ^ ((b.salt >> 32) as u32);
     let fp = fu.max(fz);
     // Wall texture: base value, stains, joints.
-    // The stain noise only where it shows (a zero detail makes the stain ±0 either way).
-    let d = detail(3.0, fp);
-    let stain = if d > 0.0 {
+    let stain = with_detail(3.0, fp, |d| {
         (fbm2(
             seed ^ salt ^ face as u32,
             (u / 3.0) as f32,
             (z / 3.0) as f32,
         ) - 0.5)
             * d
-    } else {
-        0.0
-    };
+    });
     let mut wall = st.wall_mix + 0.45 * stain;
     if st.joints {
         let joint = match st.wall {

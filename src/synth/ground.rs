@@ -9,7 +9,7 @@
 
 use super::floor::floor_f64;
 use super::materials::Family;
-use super::pattern::{band, detail, disc, stripes, Sample};
+use super::pattern::{band, detail, disc, stripes, with_detail, Sample};
 use super::rng::{fbm2, hash32, noise2, unit32};
 use super::scene::{nearest_street, Axis, CentreLine, Lot, Street, Town, KERB};
 
@@ -26,15 +26,10 @@ fn asphalt(
     lane_w: f64,
     fp: f64,
 ) -> f32 {
-    // Each texture term is evaluated only where its detail is not zero: a zero detail makes
-    // the term ±0, which leaves the sum unchanged (here and below).
-    let d6 = detail(6.0, fp);
     let mut mix = 0.3
-        + if d6 > 0.0 {
-            0.5 * (fbm2(seed ^ 0x51, (x / 6.0) as f32, (y / 6.0) as f32) - 0.5) * 2.0 * d6
-        } else {
-            0.0
-        };
+        + with_detail(6.0, fp, |d| {
+            0.5 * (fbm2(seed ^ 0x51, (x / 6.0) as f32, (y / 6.0) as f32) - 0.5) * 2.0 * d
+        });
     // Repairs: one candidate rectangle per 11 m of street.
     let cell = floor_f64(along / 11.0);
     let h = hash32(salt ^ hash32(cell as i32 as u32 ^ 0x9e37));
@@ -58,12 +53,11 @@ fn asphalt(
         mix += cov * (0.9 - mix);
     }
     // Crack seals: thin tar lines along a level set of a noise field.
-    let d04 = detail(0.4, fp);
-    if d04 > 0.0 {
+    let crack = with_detail(0.4, fp, |d| {
         let n = fbm2(seed ^ 0xc4ac, (x / 3.5) as f32, (y / 3.5) as f32) as f64;
-        let crack = band(n, 0.495, 0.505, (fp / 3.5 * 0.6).max(1e-4)) * d04;
-        mix += crack * (1.0 - mix);
-    }
+        band(n, 0.495, 0.505, (fp / 3.5 * 0.6).max(1e-4)) * d
+    });
+    mix += crack * (1.0 - mix);
     // Faint polished wheel tracks 0.75 m either side of each lane centre.
     let in_lane = (lat.abs() / lane_w).fract() * lane_w - 0.5 * lane_w;
     mix -= 0.06 * band(in_lane.abs(), 0.55, 0.95, fp);
@@ -211,12 +205,9 @@ fn sidewalk(seed: u32, st: &Street, lat_in: f64, along: f64, fp_lat: f64, fp_alo
             let joint = 1.0
                 - (1.0 - stripes(lat_in, 1.5, 0.01, -0.0075, fp_lat))
                     * (1.0 - stripes(along, 1.5, 0.01, -0.0075, fp_along));
-            let d = detail(2.0, fp);
-            let stain = if d > 0.0 {
+            let stain = with_detail(2.0, fp, |d| {
                 (fbm2(seed ^ 0x77, (lat_in / 2.0) as f32, (along / 2.0) as f32) - 0.5) * d
-            } else {
-                0.0
-            };
+            });
             Sample::plain(Family::Concrete, 0.35 + 0.5 * stain + 0.6 * joint)
         }
     }
@@ -226,12 +217,9 @@ fn lot(seed: u32, town: &Town, x: f64, y: f64, fp: f64) -> Sample {
     let kind = town.block_at(x, y).map(|b| b.lot).unwrap_or(Lot::Lawn);
     match kind {
         Lot::Lawn => {
-            let d = detail(4.0, fp);
-            let n = if d > 0.0 {
+            let n = with_detail(4.0, fp, |d| {
                 (fbm2(seed ^ 0x6a, (x / 4.0) as f32, (y / 4.0) as f32) - 0.5) * 1.6 * d
-            } else {
-                0.0
-            };
+            });
             Sample::plain(Family::Grass, 0.5 + n)
         }
         Lot::Plaza => {
@@ -286,12 +274,9 @@ pub fn ground_sample(town: &Town, x: f64, y: f64, fpx: f64, fpy: f64) -> Sample 
     }
     let e2 = e - KERB;
     if e2 < st.verge_w {
-        let d = detail(2.0, fp_lat.max(fp_along));
-        let n = if d > 0.0 {
+        let n = with_detail(2.0, fp_lat.max(fp_along), |d| {
             (fbm2(seed ^ 0x6b, (x / 2.0) as f32, (y / 2.0) as f32) - 0.5) * 1.2 * d
-        } else {
-            0.0
-        };
+        });
         return Sample::plain(Family::Grass, 0.55 + n);
     }
     let e3 = e2 - st.verge_w;

@@ -104,6 +104,19 @@ pub fn detail(scale: f64, w: f64) -> f32 {
     (1.0 - w / scale).clamp(0.0, 1.0) as f32
 }
 
+/// `term(detail(scale, w))`, with `term` not called where the detail is zero (the footprint
+/// covers the feature): a texture term multiplied by a zero detail is ±0, which leaves the sum
+/// it is added to unchanged, so skipping its noise evaluation gives the same value, bit for bit.
+#[inline]
+pub fn with_detail(scale: f64, w: f64, term: impl FnOnce(f32) -> f32) -> f32 {
+    let d = detail(scale, w);
+    if d > 0.0 {
+        term(d)
+    } else {
+        0.0
+    }
+}
+
 /// Coverage of a disc of radius `r` at distance `d` from its centre, footprint `w`.
 #[inline]
 pub fn disc(d: f64, r: f64, w: f64) -> f32 {
