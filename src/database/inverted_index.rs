@@ -310,21 +310,70 @@ impl InvertedIndex {
     pub fn remap(&mut self, map: &[Slot]) {
         let mut postings = 0;
         self.lists.retain(|_, list| {
+            list.remap(map);
+            postings += list.len();
+            list.len() > 0
+        });
+        self.postings = postings;
+    }
+}
+
+impl PostingList {
+    /// [`InvertedIndex::remap`] for one list. A sparse list is rewritten in place (a kept
+    /// posting's new slot is never above its old one, so the write position never passes
+    /// the read position), keeping its capacity, so the next insertions do not reallocate;
+    /// a dense list is rebuilt through [`push`](Self::push), which also re-decides its form.
+    fn remap(&mut self, map: &[Slot]) {
+        if !self.dense.is_empty() {
             let mut kept = PostingList::default();
-            for (slot, value) in list.pairs() {
+            for (slot, value) in self.pairs() {
                 let new = map[slot as usize];
                 if new != DEAD_SLOT {
                     kept.push(new, value);
                 }
             }
-            kept.more.shrink_to_fit();
-            kept.postings.shrink_to_fit();
-            kept.dense.shrink_to_fit();
-            *list = kept;
-            postings += list.len();
-            list.len() > 0
-        });
-        self.postings = postings;
+            *self = kept;
+            return;
+        }
+        let old_first = self.first_block;
+        let old_more = std::mem::take(&mut self.more);
+        let old_len = self.postings.len();
+        let mut write = 0;
+        let mut last_block = None;
+        let mut negative = false;
+        for run in 0..=old_more.len() {
+            let (block, start) = match run {
+                0 => (old_first, 0),
+                r => (old_more[r - 1].0, old_more[r - 1].1 as usize),
+            };
+            let end = old_more.get(run).map_or(old_len, |&(_, s)| s as usize);
+            let base = (block as usize) << 16;
+            for read in start..end {
+                let p = self.postings[read];
+                let new = map[base + p.offset()];
+                if new == DEAD_SLOT {
+                    continue;
+                }
+                let new_block = new >> 16;
+                if last_block != Some(new_block) {
+                    if write == 0 {
+                        self.first_block = new_block;
+                    } else {
+                        self.more.push((new_block, write as u32));
+                    }
+                    last_block = Some(new_block);
+                }
+                // The value bits are kept as they are (already rounded).
+                negative |= p.value() < 0.0;
+                self.postings[write] = Posting((p.0 & 0xFFFF_0000) | (new & 0xFFFF));
+                write += 1;
+            }
+        }
+        self.postings.truncate(write);
+        self.negative = negative;
+        if write == 0 {
+            self.first_block = 0;
+        }
     }
 }
 
@@ -428,6 +477,76 @@ mod tests {
                 .map(|&s| (s as usize, Posting::new(0, s as f32 + 0.5).value()))
                 .collect();
             assert_eq!(got, want, "limit {limit:?}");
+        }
+    }
+
+    #[test]
+    fn remap_across_blocks_equals_pushing_the_kept_postings_again() {
+        // Lists spanning several blocks, in both forms, remapped by random increasing maps
+        // (dropping a random share of the slots, some whole blocks): the result must be the
+        // list built from scratch by pushing the kept postings with their new slots.
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let slots_total = 250_000usize;
+        for case in 0..40 {
+            let mut list = PostingList::default();
+            let every = [1usize, 2, 3, 50, 400][case % 5];
+            let mut slots = Vec::new();
+            for slot in (0..slots_total).step_by(every) {
+                if next() % 4 != 0 || every == 1 {
+                    let v = (next() % 1000) as f32 * 1e-3 + 1e-3;
+                    let v = if case % 7 == 3 && next() % 3 == 0 {
+                        -v
+                    } else {
+                        v
+                    };
+                    list.push(slot as Slot, v);
+                    slots.push(slot);
+                }
+            }
+            let drop_per_mille = [0u64, 100, 500, 900, 1000][case % 5];
+            let mut map = vec![DEAD_SLOT; slots_total];
+            let mut new = 0;
+            for (slot, m) in map.iter_mut().enumerate() {
+                // Whole 65,536-slot blocks are dropped now and then.
+                let block_dropped = case % 3 == 1 && (slot >> 16) == 1;
+                if !block_dropped && next() % 1000 >= drop_per_mille {
+                    *m = new;
+                    new += 1 + (next() % 2) as Slot;
+                }
+            }
+            let mut want = PostingList::default();
+            for (slot, value) in list.pairs() {
+                if map[slot as usize] != DEAD_SLOT {
+                    want.push(map[slot as usize], value);
+                }
+            }
+            let dense_before = list.dense().is_some();
+            list.remap(&map);
+            let got: Vec<_> = list.pairs().collect();
+            let expected: Vec<_> = want.pairs().collect();
+            assert_eq!(got, expected, "case {case} (dense before: {dense_before})");
+            assert_eq!(list.len(), want.len());
+            assert_eq!(list.has_negative(), want.has_negative(), "case {case}");
+            for limit in [0usize, 1000, 65_536, 100_000, 200_000] {
+                let mut a = Vec::new();
+                list.for_each_run(Some(limit), |base, p| {
+                    a.extend(p.iter().map(|p| base + p.offset()))
+                });
+                let b: Vec<_> = expected
+                    .iter()
+                    .map(|&(s, _)| s as usize)
+                    .filter(|&s| s < limit)
+                    .collect();
+                if list.dense().is_none() {
+                    assert_eq!(a, b, "case {case}, limit {limit}");
+                }
+            }
         }
     }
 }

@@ -35,7 +35,7 @@ pub mod io;
 pub mod query;
 
 pub use direct_index::DirectIndex;
-pub use query::{QueryResult, MIN_COMMON_WORDS};
+pub use query::{QueryResult, ThresholdedResults, MIN_COMMON_WORDS};
 
 use crate::bow::{BowVector, FeatureVector};
 use crate::error::{Error, Result};
@@ -82,12 +82,20 @@ impl EntryStats {
     }
 }
 
+/// Compaction runs once removed slots, or their postings, exceed 1/`COMPACT_FRACTION` of the
+/// live ones: queries then never walk more than 25 % more postings than the live entries
+/// hold, and removal stays amortised O(words of the entry) (a compaction costs
+/// O(postings + entries) and follows at least live/4 removals: about five times the removed
+/// entries' postings each).
+const COMPACT_FRACTION: usize = 4;
+
 /// A keyframe database; see the [module docs](self).
 ///
 /// Internally entries live in *slots* (dense, increasing with the entry id); removed entries
 /// leave an empty slot and stay in the posting lists until the next compaction, which runs
-/// by itself once removed slots or their postings outnumber the live ones (so removal is
-/// amortised O(words of the entry)) or on demand ([`Database::compact`]).
+/// by itself once removed slots or their postings exceed a quarter of the live ones (so
+/// queries walk at most 25 % dead postings and removal is amortised O(words of the entry))
+/// or on demand ([`Database::compact`]).
 #[derive(Clone, Debug)]
 pub struct Database {
     scoring: ScoringType,
@@ -185,7 +193,7 @@ impl Database {
     /// Fails with [`Error::InvalidParameter`] when there is no such entry (never added, or
     /// already removed). Amortised O(words of the entry): the postings are dropped by the
     /// next compaction (see [`Database::compact`]), which runs here once removed entries or
-    /// their postings outnumber the live ones.
+    /// their postings exceed a quarter of the live ones.
     pub fn remove(&mut self, id: EntryId) -> Result<()> {
         let slot = self
             .slot_of(id)
@@ -198,7 +206,9 @@ impl Database {
         self.live_postings -= n;
         self.dead_postings += n;
         let dead_slots = self.entries.len() - self.live;
-        if dead_slots > self.live || self.dead_postings > self.live_postings {
+        if dead_slots > self.live / COMPACT_FRACTION
+            || self.dead_postings > self.live_postings / COMPACT_FRACTION
+        {
             self.compact();
         }
         Ok(())

@@ -90,6 +90,16 @@ pub(crate) fn posting_value(scoring: ScoringType, w: f64) -> f32 {
     }
 }
 
+/// The answer of [`Database::query_at_least`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThresholdedResults {
+    /// The best entries at least as good as the threshold, best first, at most
+    /// `max_results` of them.
+    pub results: Vec<QueryResult>,
+    /// The best entry of all, whatever its score (`None` when no entry qualifies).
+    pub best: Option<QueryResult>,
+}
+
 /// A candidate: bounds of its "goodness" (the score, negated for KL, so higher is better),
 /// then its exact score once re-scored.
 #[derive(Clone, Copy)]
@@ -169,10 +179,50 @@ impl Database {
         max_id: Option<EntryId>,
     ) -> Result<Vec<QueryResult>> {
         self.check_bow(bow, "query")?;
-        Ok(SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => self.query_with(&mut scratch, bow, max_results, max_id),
-            Err(_) => self.query_with(&mut Scratch::default(), bow, max_results, max_id),
-        }))
+        Ok(self.query_scratch(bow, max_results, max_id, None).0)
+    }
+
+    /// The best `max_results` entries for `bow` (all when 0) **whose score is at least as
+    /// good as `min_score`** (≥ it; ≤ it under KL), best first, and the best entry of all
+    /// whatever its score: `results` is [`query`](Self::query)'s answer with the entries
+    /// worse than `min_score` dropped, and `best` is `query(bow, 1, max_id)`'s entry (`None`
+    /// when no entry qualifies), with the same scores to the last bit.
+    ///
+    /// Faster than [`query`](Self::query) when most of the top entries are below the
+    /// threshold: candidates whose upper bound is below it are not re-scored (only those that
+    /// can be the best entry are). A loop detector that knows its acceptance threshold before
+    /// querying (DLoopDetector's α·η₀) asks for this.
+    ///
+    /// Fails as [`query`](Self::query) does, and with
+    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) when `min_score` is NaN
+    /// (±∞ are allowed: +∞ keeps only `best` under the higher-is-better scorings).
+    pub fn query_at_least(
+        &self,
+        bow: &BowVector,
+        max_results: usize,
+        max_id: Option<EntryId>,
+        min_score: f64,
+    ) -> Result<ThresholdedResults> {
+        self.check_bow(bow, "query")?;
+        if min_score.is_nan() {
+            return Err(crate::Error::param("min_score", "must not be NaN"));
+        }
+        let (results, best) = self.query_scratch(bow, max_results, max_id, Some(min_score));
+        Ok(ThresholdedResults { results, best })
+    }
+
+    /// [`query_with`](Self::query_with) on the calling thread's scratch buffers.
+    fn query_scratch(
+        &self,
+        bow: &BowVector,
+        max_results: usize,
+        max_id: Option<EntryId>,
+        min_score: Option<f64>,
+    ) -> (Vec<QueryResult>, Option<QueryResult>) {
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => self.query_with(&mut scratch, bow, max_results, max_id, min_score),
+            Err(_) => self.query_with(&mut Scratch::default(), bow, max_results, max_id, min_score),
+        })
     }
 
     /// [`query`](Self::query) for each vector of `queries`, in parallel on the rayon thread
@@ -189,13 +239,17 @@ impl Database {
             .collect()
     }
 
+    /// The query: the top `max_results` (all when 0) and, with `min_score`, only those at
+    /// least as good as it, plus the exact best entry of all (computed only with
+    /// `min_score`).
     fn query_with(
         &self,
         scratch: &mut Scratch,
         bow: &BowVector,
         max_results: usize,
         max_id: Option<EntryId>,
-    ) -> Vec<QueryResult> {
+        min_score: Option<f64>,
+    ) -> (Vec<QueryResult>, Option<QueryResult>) {
         let limit = match max_id {
             Some(m) => self.slot_ids.partition_point(|&id| id < m),
             None => self.slot_ids.len(),
@@ -286,6 +340,18 @@ impl Database {
             candidates.retain(|c| c.high >= theta);
         }
         let scoring = self.scoring;
+        // With a threshold, candidates whose upper bound is below it are not re-scored, but
+        // those that can be the best of all still are: the exact best's goodness is at least
+        // the largest lower bound (and the best-by-lower-bound candidate passed θ above).
+        let floor = min_score.map(|m| if scoring.higher_is_better() { m } else { -m });
+        if let Some(floor) = floor {
+            let top_low = candidates
+                .iter()
+                .map(|c| c.low)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let cut = floor.min(top_low);
+            candidates.retain(|c| c.high >= cut);
+        }
         // Re-score against a dense table of the query when the vocabulary is small enough
         // for one (the same bits as the merge, faster: `score_and_common_words_dense`). The
         // table is all zeros between queries.
@@ -328,19 +394,25 @@ impl Database {
                 .cmp_best_first(a.score, b.score)
                 .then(a.slot.cmp(&b.slot))
         };
+        let result = |c: &Candidate| QueryResult {
+            entry: self.slot_ids[c.slot as usize],
+            score: c.score,
+            common_words: c.count,
+        };
+        let mut best = None;
+        if let Some(m) = min_score {
+            best = candidates
+                .iter()
+                .min_by(|a, b| best_first(a, b))
+                .map(result);
+            candidates.retain(|c| scoring.cmp_best_first(c.score, m).is_le());
+        }
         if max_results > 0 && candidates.len() > max_results {
             candidates.select_nth_unstable_by(max_results - 1, best_first);
             candidates.truncate(max_results);
         }
         candidates.sort_unstable_by(best_first);
-        candidates
-            .iter()
-            .map(|c| QueryResult {
-                entry: self.slot_ids[c.slot as usize],
-                score: c.score,
-                common_words: c.count,
-            })
-            .collect()
+        (candidates.iter().map(result).collect(), best)
     }
 
     /// Bounds of the exact goodness (score, or −score for KL) of an entry whose phase-1 sum

@@ -117,6 +117,49 @@ fn query_equals_brute_force_for_every_scoring() {
 }
 
 #[test]
+fn query_at_least_is_the_query_cut_at_the_threshold_and_its_best_entry() {
+    let mut rng = StdRng::seed_from_u64(11);
+    for s in ScoringType::ALL {
+        let mut db = random_db(&mut rng, s, 150);
+        for id in (0..150).step_by(7) {
+            db.remove(id).unwrap();
+        }
+        let worse_than_all = if s.higher_is_better() {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        };
+        for _ in 0..20 {
+            let q = random_bow(&mut rng, s);
+            for (n, max_id) in [(0, None), (5, None), (1, None), (7, Some(60)), (0, Some(0))] {
+                let all = brute_force(&db, &q, 0, max_id);
+                // Thresholds: every 5th exact score (equality keeps the entry), between two,
+                // and beyond either end.
+                let mut thresholds: Vec<f64> = all.iter().step_by(5).map(|r| r.score).collect();
+                if all.len() >= 2 {
+                    thresholds.push(0.5 * (all[0].score + all[1].score));
+                }
+                thresholds.extend([worse_than_all, -worse_than_all]);
+                for m in thresholds {
+                    let got = db.query_at_least(&q, n, max_id, m).unwrap();
+                    let want: Vec<QueryResult> = brute_force(&db, &q, n, max_id)
+                        .into_iter()
+                        .filter(|r| s.cmp_best_first(r.score, m).is_le())
+                        .collect();
+                    assert_same(s, &got.results, &want);
+                    let best = got.best.map(|b| vec![b]).unwrap_or_default();
+                    assert_same(s, &best, &brute_force(&db, &q, 1, max_id));
+                }
+            }
+        }
+    }
+    let db = random_db(&mut rng, ScoringType::L1, 10);
+    assert!(db
+        .query_at_least(&random_bow(&mut rng, ScoringType::L1), 5, None, f64::NAN)
+        .is_err());
+}
+
+#[test]
 fn an_entry_is_its_own_best_match() {
     let mut rng = StdRng::seed_from_u64(2);
     for s in ScoringType::ALL

@@ -9,7 +9,9 @@
 //! 3. With `use_nss`, the normalising factor η₀ = s(vₜ, vₜ₋₁) is the score of the keyframe
 //!    against the previous present keyframe; if η₀ < `min_nss_factor` (0.005) nothing is
 //!    detected. Results with s < `alpha`·η₀ are dropped (i.e. a normalised score
-//!    η = s/η₀ < α; without `use_nss`, s < α).
+//!    η = s/η₀ < α; without `use_nss`, s < α). (η₀ is computed before the query, which then
+//!    re-scores only the candidates that can reach the threshold or be the best result:
+//!    [`Database::query_at_least`]; the outcome is the same as querying first.)
 //! 4. **Islands**: the remaining results, sorted by entry, are cut wherever two consecutive
 //!    entries are `max_intragroup_gap` or more apart (DLoopDetector's strict
 //!    `id − last < gap` keeps them together); an island spanning fewer than
@@ -182,33 +184,39 @@ pub(crate) fn detect(
         return Ok(IslandOutcome::TooRecent);
     }
     let max_id = entry - params.dislocal;
-    let mut results = database.query(bow, params.max_db_results, Some(max_id))?;
-    if results.is_empty() {
-        return Ok(IslandOutcome::NoResults);
-    }
+    // η₀ first, so that the query knows the acceptance threshold α·η₀ and re-scores only the
+    // candidates that can reach it (`Database::query_at_least`); the outcomes are those of
+    // the module docs' order (no results before a low factor).
     let nss_factor = if params.use_nss {
         let previous = store
             .previous(entry)
             .and_then(|p| database.entry_bow(p.entry));
-        let factor = previous.map_or(0.0, |p| database.scoring().score(bow, p));
-        if factor.is_nan() || factor < params.min_nss_factor {
-            return Ok(IslandOutcome::LowNss);
-        }
-        Some(factor)
+        Some(previous.map_or(0.0, |p| database.scoring().score(bow, p)))
     } else {
         None
     };
-    let threshold = params.alpha * nss_factor.unwrap_or(1.0);
-    let best = results[0].entry;
-    // Results are sorted best first: keep the prefix with s ≥ threshold.
-    let keep = results.partition_point(|r| r.score >= threshold);
-    results.truncate(keep);
+    let low_nss = nss_factor.is_some_and(|f| f.is_nan() || f < params.min_nss_factor);
+    let threshold = if low_nss {
+        // Nothing can be accepted: the query only tells whether there are results.
+        f64::INFINITY
+    } else {
+        params.alpha * nss_factor.unwrap_or(1.0)
+    };
+    let answer = database.query_at_least(bow, params.max_db_results, Some(max_id), threshold)?;
+    let Some(best) = answer.best else {
+        return Ok(IslandOutcome::NoResults);
+    };
+    if low_nss {
+        return Ok(IslandOutcome::LowNss);
+    }
+    // The top results with s ≥ threshold, best first.
+    let mut results = answer.results;
     if results.is_empty() {
-        return Ok(IslandOutcome::LowScores { best });
+        return Ok(IslandOutcome::LowScores { best: best.entry });
     }
     let islands = compute_islands(params, &mut results);
     let Some(island) = best_island(&islands) else {
-        return Ok(IslandOutcome::NoGroups { best });
+        return Ok(IslandOutcome::NoGroups { best: best.entry });
     };
     let consistent = update_window(params, state, island, entry);
     if consistent > params.k {

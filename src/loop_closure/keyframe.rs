@@ -135,6 +135,9 @@ pub(crate) struct KeyframeStore {
     /// compaction), for binary searches.
     entries: Vec<EntryId>,
     ids: Vec<KeyframeId>,
+    /// Whether each slot holds a keyframe (a byte per slot, so that walking back over holes
+    /// reads 1 byte per hole, not a whole [`StoredKeyframe`]).
+    present: Vec<bool>,
     live: usize,
 }
 
@@ -148,6 +151,7 @@ impl KeyframeStore {
         debug_assert!(self.entries.last().is_none_or(|&e| e < frame.entry));
         self.entries.push(frame.entry);
         self.ids.push(frame.id);
+        self.present.push(true);
         self.frames.push(Some(frame));
         self.live += 1;
     }
@@ -186,7 +190,10 @@ impl KeyframeStore {
     /// The present keyframes inserted before `entry`, nearest first.
     pub(crate) fn before(&self, entry: EntryId) -> impl Iterator<Item = &StoredKeyframe> + '_ {
         let slot = self.entries.partition_point(|&e| e < entry);
-        self.frames[..slot].iter().rev().flatten()
+        (0..slot)
+            .rev()
+            .filter(move |&s| self.present[s])
+            .filter_map(move |s| self.frames[s].as_ref())
     }
 
     /// Adds the undirected edge a–b with `weight` (the larger weight wins if it exists).
@@ -223,6 +230,7 @@ impl KeyframeStore {
         self.disconnect_all(entry);
         let slot = self.slot_of_entry(entry)?;
         let frame = self.frames[slot].take()?;
+        self.present[slot] = false;
         self.live -= 1;
         if self.frames.len() - self.live > self.live.max(16) {
             self.compact();
@@ -237,6 +245,7 @@ impl KeyframeStore {
             .collect();
         self.entries = frames.iter().flatten().map(|f| f.entry).collect();
         self.ids = frames.iter().flatten().map(|f| f.id).collect();
+        self.present = vec![true; frames.len()];
         self.frames = frames;
     }
 }
