@@ -17,7 +17,8 @@
 //!   descriptor: realistic descriptors, word distribution and feature count, and a distinct
 //!   bag of words per keyframe (no place repeats in order, as in a long drive without loops).
 //! - Timed keyframes are made the same way; each is inserted and detected, then removed
-//!   (untimed) so the detector stays at 10,000 keyframes.
+//!   (not in the figure; its mean cost, compactions included, is printed beside it) so the
+//!   detector stays at 10,000 keyframes.
 //! - Verification: drive frames 40 and 43 (the same street 3 frames apart) inserted into a
 //!   fresh detector, then [`LoopDetector::verify`] between them.
 //!
@@ -152,6 +153,9 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
         );
         let mut rng = Rng(2);
         let mut next_id = STORED as u64;
+        // Removal is not part of the figure, but its cost (compactions included) is reported
+        // beside it, amortised over every removal of the run.
+        let (mut removal_ns, mut removals) = (0u64, 0u64);
         g.bench_function(format!("insert_and_detect/{name}/{STORED}"), |b| {
             b.iter_custom(|iters| {
                 let mut total = 0u64;
@@ -161,12 +165,20 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
                     let detection = detector.insert_and_report(keyframe).unwrap();
                     total += common::cpu_time::now_ns() - start;
                     black_box(detection);
+                    let start = common::cpu_time::now_ns();
                     detector.remove_keyframe(next_id).unwrap();
+                    removal_ns += common::cpu_time::now_ns() - start;
+                    removals += 1;
                     next_id += 1;
                 }
                 total
             })
         });
+        eprintln!(
+            "{name}: remove_keyframe {:.3} ms CPU on average over {removals} removals \
+             (compactions included)",
+            removal_ns as f64 / removals.max(1) as f64 / 1e6
+        );
         if name == "islands" {
             let mut rng = Rng(3);
             let keyframe = synthetic(&frames, u64::MAX, &mut rng);
