@@ -127,7 +127,8 @@ impl StoredKeyframe {
 /// undirected covisibility graph stored in both endpoints.
 ///
 /// Removal leaves a hole that the next compaction (once holes outnumber keyframes) drops,
-/// so lookups stay binary searches.
+/// so lookups stay binary searches; walking back from an entry ([`before`](Self::before))
+/// reads one byte per hole.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct KeyframeStore {
     frames: Vec<Option<StoredKeyframe>>,
