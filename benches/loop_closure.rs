@@ -1,5 +1,6 @@
 //! Loop-closure speed: insert + detect per keyframe with 10,000 keyframes in the detector
-//! (issue 7: ≤ 2 ms), for both strategies, with the parts that make it up, and one geometric
+//! (issue 7: ≤ 2 ms), for both strategies (covisibility with the graph derived from feature
+//! tracks and with the caller's graph), with the parts that make it up, and one geometric
 //! verification of a real revisit.
 //!
 //! Run: `cargo bench --bench loop_closure` (criterion; needs the real drive frames under
@@ -116,11 +117,26 @@ fn synthetic(frames: &[Features], id: u64, rng: &mut Rng) -> KeyframeInput {
     }
 }
 
-fn filled(voc: &Arc<Vocabulary>, params: LoopDetectorParams, frames: &[Features]) -> LoopDetector {
+/// Covisible keyframes given by the caller (a SLAM system's graph): the three keyframes
+/// before `id` that are present (ids below `STORED`, which stay in the detector).
+fn caller_graph(id: u64) -> Vec<u64> {
+    (id.min(STORED as u64).saturating_sub(3)..id.min(STORED as u64)).collect()
+}
+
+fn filled(
+    voc: &Arc<Vocabulary>,
+    params: LoopDetectorParams,
+    frames: &[Features],
+    graph: bool,
+) -> LoopDetector {
     let mut d = LoopDetector::new(voc.clone(), params).unwrap();
     let mut rng = Rng(1);
     for id in 0..STORED as u64 {
-        d.insert(synthetic(frames, id, &mut rng)).unwrap();
+        let mut keyframe = synthetic(frames, id, &mut rng);
+        if graph {
+            keyframe.covisible = Some(caller_graph(id));
+        }
+        d.insert(keyframe).unwrap();
     }
     d
 }
@@ -141,11 +157,19 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
 
     let mut g = c.benchmark_group("loop_closure");
     g.sample_size(30).measurement_time(Duration::from_secs(10));
-    for (name, params) in [
-        ("islands", LoopDetectorParams::default()),
-        ("covisibility", LoopDetectorParams::covisibility()),
+    // The covisibility strategy twice: with the graph derived from feature tracks (no
+    // `covisible` given: each keyframe is matched against its 10 predecessors), and with the
+    // caller's graph (a SLAM system's covisibility, here the 3 previous keyframes).
+    for (name, params, graph) in [
+        ("islands", LoopDetectorParams::default(), false),
+        ("covisibility", LoopDetectorParams::covisibility(), false),
+        (
+            "covisibility_caller_graph",
+            LoopDetectorParams::covisibility(),
+            true,
+        ),
     ] {
-        let mut detector = filled(&voc, params, &frames);
+        let mut detector = filled(&voc, params, &frames, graph);
         let words = detector.database().postings() as f64 / detector.len() as f64;
         eprintln!(
             "{name}: {} keyframes, {words:.0} words each",
@@ -160,7 +184,10 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
             b.iter_custom(|iters| {
                 let mut total = 0u64;
                 for _ in 0..iters {
-                    let keyframe = synthetic(&frames, next_id, &mut rng);
+                    let mut keyframe = synthetic(&frames, next_id, &mut rng);
+                    if graph {
+                        keyframe.covisible = Some(caller_graph(next_id));
+                    }
                     let start = common::cpu_time::now_ns();
                     let detection = detector.insert_and_report(keyframe).unwrap();
                     total += common::cpu_time::now_ns() - start;
