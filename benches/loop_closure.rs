@@ -117,10 +117,16 @@ fn synthetic(frames: &[Features], id: u64, rng: &mut Rng) -> KeyframeInput {
     }
 }
 
-/// Covisible keyframes given by the caller (a SLAM system's graph): the three keyframes
-/// before `id` that are present (ids below `STORED`, which stay in the detector).
-fn caller_graph(id: u64) -> Vec<u64> {
-    (id.min(STORED as u64).saturating_sub(3)..id.min(STORED as u64)).collect()
+/// [`synthetic`], with the caller's covisibility graph when `graph` (a SLAM system's graph:
+/// the three keyframes before `id` that are present, i.e. ids below `STORED`, which stay in
+/// the detector).
+fn keyframe(frames: &[Features], id: u64, rng: &mut Rng, graph: bool) -> KeyframeInput {
+    let mut keyframe = synthetic(frames, id, rng);
+    if graph {
+        let last = id.min(STORED as u64);
+        keyframe.covisible = Some((last.saturating_sub(3)..last).collect());
+    }
+    keyframe
 }
 
 fn filled(
@@ -132,11 +138,7 @@ fn filled(
     let mut d = LoopDetector::new(voc.clone(), params).unwrap();
     let mut rng = Rng(1);
     for id in 0..STORED as u64 {
-        let mut keyframe = synthetic(frames, id, &mut rng);
-        if graph {
-            keyframe.covisible = Some(caller_graph(id));
-        }
-        d.insert(keyframe).unwrap();
+        d.insert(keyframe(frames, id, &mut rng, graph)).unwrap();
     }
     d
 }
@@ -184,10 +186,7 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
             b.iter_custom(|iters| {
                 let mut total = 0u64;
                 for _ in 0..iters {
-                    let mut keyframe = synthetic(&frames, next_id, &mut rng);
-                    if graph {
-                        keyframe.covisible = Some(caller_graph(next_id));
-                    }
+                    let keyframe = keyframe(&frames, next_id, &mut rng, graph);
                     let start = common::cpu_time::now_ns();
                     let detection = detector.insert_and_report(keyframe).unwrap();
                     total += common::cpu_time::now_ns() - start;

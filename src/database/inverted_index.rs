@@ -337,18 +337,14 @@ impl PostingList {
             *self = kept;
             return;
         }
-        let old_first = self.first_block;
-        let old_more = std::mem::take(&mut self.more);
-        let old_len = self.postings.len();
+        // The old runs (one per block reached: a single one below 65,536 slots), then the
+        // markers rebuilt for the new slots.
+        let runs: Vec<(u32, usize, usize)> = self.runs().collect();
+        self.more.clear();
         let mut write = 0;
         let mut last_block = None;
         let mut negative = false;
-        for run in 0..=old_more.len() {
-            let (block, start) = match run {
-                0 => (old_first, 0),
-                r => (old_more[r - 1].0, old_more[r - 1].1 as usize),
-            };
-            let end = old_more.get(run).map_or(old_len, |&(_, s)| s as usize);
+        for (block, start, end) in runs {
             let base = (block as usize) << 16;
             for read in start..end {
                 let p = self.postings[read];
