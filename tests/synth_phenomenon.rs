@@ -10,7 +10,9 @@
 //!
 //! **It currently fails**: on 12 December 2026 it measured 0.722 (afternoon → morning) and
 //! 0.709 (evening → morning + afternoon), a gap of 1.3 points against the 25 asked for; see
-//! `data/README.md`, "The synthetic world".
+//! `data/README.md`, "The synthetic world". Its diagnostics say why: the features at the sky
+//! line find the evening's place as well as the afternoon's (0.684 and 0.654 on their own),
+//! the others show a 12-point gap (0.372 against 0.495).
 
 #[path = "synth_phenomenon/measure.rs"]
 mod measure;

@@ -10,6 +10,12 @@
 //! frames are indexed and the afternoon frames queried, then morning + afternoon are indexed
 //! and the evening frames queried. Top-1 recall at 25 m: the share of queries (with at least
 //! one database frame within 25 m) whose best-scoring database frame lies within 25 m.
+//!
+//! Diagnostic beside the two figures: the same recalls with only the features *at the sky
+//! line* (a pixel of the sky within the keypoint's patch), and with only the others. A pixel
+//! counts as sky when its raw count is below the frame's minimum + 20 % of its range (the
+//! clear sky is 1 000–1 500 counts below every surface in these worlds, at every hour; the
+//! few cold mirrors of it, such as bare metal, count as sky too).
 #![allow(dead_code)]
 
 use std::path::Path;
@@ -22,7 +28,7 @@ use thermal_vpr::features::orb::{OrbExtractor, OrbParams};
 use thermal_vpr::preprocess::{Preprocessor, Rescale};
 use thermal_vpr::synth::{write_sthereo, TimeOfDay, World, WorldParams};
 use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
-use thermal_vpr::{Descriptor, Extractor};
+use thermal_vpr::{Descriptor, Extractor, KeyPoint, ThermalFrame};
 
 /// Seed of the world that is queried.
 pub const TEST_SEED: u64 = 1;
@@ -56,6 +62,69 @@ pub struct Described {
     pub seq: Sequence,
     /// Descriptors per frame.
     pub desc: Vec<Vec<Descriptor>>,
+    /// Per frame and feature: whether the feature lies at the sky line (module docs).
+    pub at_sky_line: Vec<Vec<bool>>,
+}
+
+impl Described {
+    /// The same frames with only the features whose [`Described::at_sky_line`] is `want`.
+    pub fn only_sky_line(&self, want: bool) -> Described {
+        let (desc, at_sky_line) = self
+            .desc
+            .iter()
+            .zip(&self.at_sky_line)
+            .map(|(d, s)| {
+                d.iter()
+                    .zip(s)
+                    .filter(|&(_, &s)| s == want)
+                    .map(|(&d, &s)| (d, s))
+                    .unzip()
+            })
+            .unzip();
+        Described {
+            seq: self.seq.clone(),
+            desc,
+            at_sky_line,
+        }
+    }
+
+    /// Share of all features that lie at the sky line.
+    pub fn sky_line_share(&self) -> f64 {
+        let n: usize = self.at_sky_line.iter().map(Vec::len).sum();
+        let s = self.at_sky_line.iter().flatten().filter(|&&s| s).count();
+        s as f64 / n.max(1) as f64
+    }
+}
+
+/// Whether each keypoint's patch (radius half its size, at least 4 px) holds a sky pixel.
+fn at_sky_line(frame: &ThermalFrame, keypoints: &[KeyPoint]) -> Vec<bool> {
+    let (w, h) = (frame.width() as usize, frame.height() as usize);
+    let (lo, hi) = frame.min_max();
+    let sky_below = lo as f32 + 0.2 * (hi as f32 - lo as f32);
+    // Summed-area table of the sky mask.
+    let mut sat = vec![0u32; (w + 1) * (h + 1)];
+    for (y, row) in frame.counts().chunks_exact(w).enumerate() {
+        let mut run = 0;
+        for (x, &c) in row.iter().enumerate() {
+            run += ((c as f32) < sky_below) as u32;
+            sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + run;
+        }
+    }
+    keypoints
+        .iter()
+        .map(|k| {
+            let r = (k.size / 2.0).max(4.0);
+            let span = |c: f32, n: usize| {
+                let a = ((c - r).max(0.0) as usize).min(n);
+                let b = ((c + r).max(0.0) as usize + 1).min(n);
+                (a, b)
+            };
+            let (x0, x1) = span(k.x, w);
+            let (y0, y1) = span(k.y, h);
+            let at = |x: usize, y: usize| sat[y * (w + 1) + x];
+            at(x1, y1) + at(x0, y0) > at(x1, y0) + at(x0, y1)
+        })
+        .collect()
 }
 
 /// Loads `synth_<time>` of `dir`, samples one frame per [`SPACING_M`], extracts ORB.
@@ -67,17 +136,23 @@ pub fn describe(dir: &Path, time: &str) -> Described {
         .sample_by_distance(SPACING_M, SamplingRule::NearestKept)
         .expect("sampling");
     let orb = OrbExtractor::new(OrbParams::orbslam_defaults().with_n_features(1000)).unwrap();
-    let desc = seq
+    let (desc, at_sky_line) = seq
         .frames
         .par_iter()
         .map(|f| {
             let frame = f.load().expect("frame");
-            orb.extract(&Rescale::MinMax.apply(&frame).unwrap())
-                .unwrap()
-                .descriptors
+            let features = orb
+                .extract(&Rescale::MinMax.apply(&frame).unwrap())
+                .unwrap();
+            let sky = at_sky_line(&frame, &features.keypoints);
+            (features.descriptors, sky)
         })
-        .collect();
-    Described { seq, desc }
+        .unzip();
+    Described {
+        seq,
+        desc,
+        at_sky_line,
+    }
 }
 
 /// Top-1 recall at [`RADIUS_M`] of `query` against the concatenation of `db`, and the number
@@ -161,6 +236,21 @@ pub fn measure(test: &Path, train: &Path, levels: u32) -> Figures {
     ] {
         let (r, n) = top1_recall(&voc, &[d], q);
         eprintln!("  (diagnostic) {qn} -> {dn}: {r:.3} ({n} queries)");
+    }
+    // Diagnostics: which features carry the matches.
+    eprintln!(
+        "  (diagnostic) share of features at the sky line: morning {:.2}, afternoon {:.2}, evening {:.2}",
+        m.sky_line_share(),
+        a.sky_line_share(),
+        e.sky_line_share()
+    );
+    for (want, what) in [(true, "at the sky line"), (false, "away from the sky line")] {
+        let [m, a, e] = [&m, &a, &e].map(|d| d.only_sky_line(want));
+        let (ra, _) = top1_recall(&voc, &[&m], &a);
+        let (re, _) = top1_recall(&voc, &[&m, &a], &e);
+        eprintln!(
+            "  (diagnostic) only the features {what}: afternoon -> morning {ra:.3}, evening -> morning+afternoon {re:.3}"
+        );
     }
     Figures {
         afternoon_vs_morning: ra,
