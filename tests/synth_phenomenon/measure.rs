@@ -13,9 +13,10 @@
 //!
 //! Diagnostic beside the two figures: the same recalls with only the features *at the sky
 //! line* (a pixel of the sky within the keypoint's patch), and with only the others. A pixel
-//! counts as sky when its raw count is below the frame's minimum + 20 % of its range (the
-//! clear sky is 1 000–1 500 counts below every surface in these worlds, at every hour; the
-//! few cold mirrors of it, such as bare metal, count as sky too).
+//! counts as sky when its raw count is below the frame's minimum + 20 % of its range. In these
+//! worlds the clear sky above the roofs and canopies lies 1 000–1 500 counts below the
+//! surfaces at every hour. Near the horizon it warms towards the air temperature and is not
+//! counted; cold mirrors of it, such as bare metal, are.
 #![allow(dead_code)]
 
 use std::path::Path;
