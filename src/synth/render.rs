@@ -579,16 +579,17 @@ pub fn render_radiance(
             cands.push(((n_static + k) as u32, u0, u1));
         }
     }
-    let mut start = vec![0u32; w + 1];
+    // Difference array (signed: a column may end more ranges than it starts) → per-column
+    // counts → prefix sums.
+    let mut start = vec![0i64; w + 1];
     for &(_, u0, u1) in &cands {
         start[u0] += 1;
         start[u1 + 1] -= 1;
     }
-    // Difference array → per-column counts → prefix sums.
     let mut counts = vec![0u32; w];
     let mut run = 0i64;
     for u in 0..w {
-        run += start[u] as i32 as i64;
+        run += start[u];
         counts[u] = run as u32;
     }
     let mut offs = vec![0usize; w + 1];
