@@ -9,8 +9,11 @@ use std::path::Path;
 use crate::error::{Error, Result};
 
 /// Writes a file atomically: `write` fills a buffered temporary file beside `path`
-/// (`.<name>.<pid>.tmp`), which is synced and then renamed to `path`. On any error the
-/// temporary file is removed and `path` is left as it was.
+/// (`.<name>.<random>.tmp`, created exclusively, so concurrent writers of one path, in this
+/// process or another, never share it), which is synced and then renamed to `path`; the
+/// folder is then synced too (best effort), so that the rename survives a power cut. On any
+/// error the temporary file is removed and `path` is left as it was. Of concurrent writers of
+/// one path, the last rename wins and the file always holds one writer's whole output.
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
@@ -22,25 +25,38 @@ where
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut writer = BufWriter::with_capacity(1 << 20, file);
-        write(&mut writer)?;
-        let file = writer
-            .into_inner()
-            .map_err(|e| Error::io(&tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    // The name's first 64 characters keep the temporary name within NAME_MAX.
+    let stem: String = file_name.to_string_lossy().chars().take(64).collect();
+    let temp = tempfile::Builder::new()
+        .prefix(&format!(".{stem}."))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| Error::io(&dir, e))?;
+    // Dropping `temp_path` before it is persisted removes the temporary file.
+    let (file, temp_path) = temp.into_parts();
+    let mut writer = BufWriter::with_capacity(1 << 20, file);
+    write(&mut writer)?;
+    let file = writer
+        .into_inner()
+        .map_err(|e| Error::io(&temp_path, e.into_error()))?;
+    file.sync_all().map_err(|e| Error::io(&temp_path, e))?;
+    drop(file);
+    temp_path
+        .persist(path)
+        .map_err(|e| Error::io(path, e.error))?;
+    sync_folder(&dir);
+    Ok(())
+}
+
+/// Syncs a folder's entries to disk where the platform allows it (Unix); errors are ignored,
+/// since the file itself is complete and in place by then.
+fn sync_folder(dir: &Path) {
+    #[cfg(unix)]
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
     }
-    result
+    #[cfg(not(unix))]
+    let _ = dir;
 }
 
 /// Writes `bytes` to `path` atomically (see [`write_atomic`]).
@@ -66,5 +82,37 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), b"first");
         let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(leftovers.len(), 1, "temporary file left behind");
+    }
+
+    #[test]
+    fn concurrent_writers_of_one_path_never_mix_their_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("shared.bin");
+        let contents: Vec<Vec<u8>> = (0..8u8).map(|t| vec![t; 1 << 16]).collect();
+        std::thread::scope(|s| {
+            for c in &contents {
+                let path = &path;
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        write_bytes_atomic(path, c).unwrap();
+                    }
+                });
+            }
+        });
+        let got = std::fs::read(&path).unwrap();
+        assert!(
+            contents.contains(&got),
+            "the file mixes several writers' bytes"
+        );
+        let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "temporary files left behind");
+    }
+
+    #[test]
+    fn a_long_file_name_still_gets_a_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v".repeat(250));
+        write_bytes_atomic(&path, b"ok").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"ok");
     }
 }
