@@ -172,8 +172,42 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         ("ok-islands.tvlc", islands.clone(), ""),
         (
             "ok-islands-window.tvlc",
-            with_islands(|p| p.tail = islands_tail(3, 2, 0, 0, 0)),
+            with_islands(|p| {
+                p.tail = islands_tail(3, 2, 0, 0, 0);
+                detected(p, 2);
+            }),
             "",
+        ),
+        (
+            // A window is left by a detection, so the last detection cannot be absent (the
+            // next detection of an older keyframe would then meet a window from its future).
+            "window-without-detection.tvlc",
+            with_islands(|p| p.tail = islands_tail(3, 2, 0, 0, 0)),
+            "inconsistent temporal window",
+        ),
+        (
+            "window-after-last-detection.tvlc",
+            with_islands(|p| {
+                p.tail = islands_tail(3, 2, 0, 0, 0);
+                detected(p, 1);
+            }),
+            "inconsistent temporal window",
+        ),
+        (
+            "window-count-overflow.tvlc",
+            with_islands(|p| {
+                p.tail = islands_tail(u32::MAX, 2, 0, 0, 0);
+                detected(p, 2);
+            }),
+            "inconsistent temporal window",
+        ),
+        (
+            "group-counter-overflow.tvlc",
+            with(|p| {
+                p.tail = group_tail(&[1, 2]);
+                patch(&mut p.tail, 13, &u32::MAX.to_le_bytes());
+            }),
+            "group counter",
         ),
         ("empty.tvlc", vec![], "shorter than"),
         ("truncated-header.tvlc", v[..20].to_vec(), "shorter than"),
@@ -487,6 +521,12 @@ fn islands_tail(entries: u32, last_query: u32, first: u32, last: u32, best: u32)
     t
 }
 
+/// Marks entry `entry` as the last detection (flag bit 2 and the field after the timestamp).
+fn detected(p: &mut Parts, entry: u32) {
+    p.scalars[0] |= 4;
+    patch(&mut p.scalars, 17, &entry.to_le_bytes());
+}
+
 fn fix(b: &mut [u8]) {
     let n = b.len() - 4;
     let crc = crc32fast::hash(&b[..n]);
@@ -575,5 +615,36 @@ fn regenerate_loop_state_corpus() {
     }
     for (name, bytes, _) in recipes {
         thermal_vpr::atomic::write_bytes_atomic(&dir.join(name), &bytes).unwrap();
+    }
+}
+
+#[test]
+fn saved_parameters_load_back_bit_for_bit() {
+    // serde_json parses decimal floats exactly only with its `float_roundtrip` feature; without
+    // it about one value in ten comes back one unit in the last place off, for example
+    // α = 0.36995516654807925.
+    let voc = vocabulary();
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let mut alphas = vec![0.369_955_166_548_079_25];
+    for _ in 0..200 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        alphas.push((x >> 11) as f64 / (1u64 << 53) as f64);
+    }
+    for alpha in alphas {
+        let mut params = LoopDetectorParams::default();
+        let Strategy::Islands(p) = &mut params.strategy else {
+            unreachable!()
+        };
+        p.alpha = alpha;
+        let d = LoopDetector::new(voc.clone(), params).unwrap();
+        let bytes = d.to_bytes();
+        let loaded = LoopDetector::from_bytes(&bytes, voc.clone()).unwrap();
+        let Strategy::Islands(q) = &loaded.params().strategy else {
+            panic!("strategy changed")
+        };
+        assert_eq!(q.alpha.to_bits(), alpha.to_bits(), "α = {alpha:?}");
+        assert_eq!(loaded.to_bytes(), bytes);
     }
 }

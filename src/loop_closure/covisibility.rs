@@ -191,7 +191,11 @@ pub(crate) fn detect(
     let mut sorted_connected = connected.clone();
     sorted_connected.sort_unstable();
     let results: Vec<_> = database
-        .query(bow, params.max_db_results + connected.len(), Some(entry))?
+        .query(
+            bow,
+            params.max_db_results.saturating_add(connected.len()),
+            Some(entry),
+        )?
         .into_iter()
         .filter(|r| sorted_connected.binary_search(&r.entry).is_err())
         .take(params.max_db_results)
@@ -282,7 +286,7 @@ pub(crate) fn detect(
                 continue;
             }
             consistent_somewhere = true;
-            let count = prev.count + 1;
+            let count = prev.count.saturating_add(1);
             if !extended[g] {
                 current.push(ConsistentGroup {
                     members: members.clone(),

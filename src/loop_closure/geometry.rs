@@ -77,9 +77,13 @@ fn symmetrise(ata: &mut [[f64; 9]; 9]) {
 
 /// The fundamental matrix of the correspondences `indices` (at least 8) by the normalised
 /// eight-point algorithm (module docs), scaled to unit Frobenius norm. None for a degenerate
-/// configuration (coincident points, a rank-deficient minimal system) or too few points.
+/// configuration (coincident points, a rank-deficient minimal system), too few points, or an
+/// index beyond either slice.
 pub fn fundamental_eight_point(p1: &[Point], p2: &[Point], indices: &[usize]) -> Option<Mat3> {
     if indices.len() < 8 {
+        return None;
+    }
+    if indices.iter().any(|&i| i >= p1.len() || i >= p2.len()) {
         return None;
     }
     let t1 = normalising_transform(p1, indices)?;
@@ -128,9 +132,13 @@ pub fn fundamental_eight_point(p1: &[Point], p2: &[Point], indices: &[usize]) ->
 
 /// The homography of the correspondences `indices` (at least 4) by the normalised DLT
 /// (module docs), scaled to unit Frobenius norm. None for a degenerate configuration
-/// (collinear or coincident points, a singular result) or too few points.
+/// (collinear or coincident points, a singular result), too few points, or an index beyond
+/// either slice.
 pub fn homography_dlt(p1: &[Point], p2: &[Point], indices: &[usize]) -> Option<Mat3> {
     if indices.len() < 4 {
+        return None;
+    }
+    if indices.iter().any(|&i| i >= p1.len() || i >= p2.len()) {
         return None;
     }
     let t1 = normalising_transform(p1, indices)?;

@@ -79,8 +79,10 @@ impl Default for IslandParams {
 
 impl IslandParams {
     /// DLoopDetector's defaults for keyframes arriving at `frequency` Hz (module docs);
-    /// values are truncated to integers as DLoopDetector's `set`, and `frequency` is clamped
-    /// to [0.05, 1000] Hz so that every count is meaningful.
+    /// values are truncated to integers as DLoopDetector's `set`, except that the counts and
+    /// gaps are at least 1 (DLoopDetector's truncation gives a gap of 0 between queries below
+    /// 0.5 Hz, with which no two queries are ever consistent), and `frequency` is clamped to
+    /// [0.05, 1000] Hz.
     pub fn at_frequency(frequency: f64) -> Self {
         let f = if frequency.is_finite() {
             frequency.clamp(0.05, 1000.0)
@@ -96,13 +98,14 @@ impl IslandParams {
             min_nss_factor: 0.005,
             min_matches_per_group: (f as u32).max(1),
             max_intragroup_gap: ((3.0 * f) as u32).max(1),
-            max_distance_between_groups: (3.0 * f) as u32,
-            max_distance_between_queries: (2.0 * f) as u32,
+            max_distance_between_groups: ((3.0 * f) as u32).max(1),
+            max_distance_between_queries: ((2.0 * f) as u32).max(1),
         }
     }
 
-    /// Checks the ranges: α and the NSS factor finite and ≥ 0, at least one result and a gap
-    /// of at least 1.
+    /// Checks the ranges: α and the NSS factor finite and ≥ 0, at least one result, and gaps
+    /// of at least 1 within an island and between consecutive queries (with 0, consecutive
+    /// queries, which are at least one entry apart, would never be consistent).
     pub fn validate(&self) -> Result<()> {
         if !(self.alpha >= 0.0 && self.alpha.is_finite()) {
             return Err(Error::param("islands.alpha", "must be finite and ≥ 0"));
@@ -119,6 +122,12 @@ impl IslandParams {
         if self.max_intragroup_gap == 0 {
             return Err(Error::param(
                 "islands.max_intragroup_gap",
+                "must be at least 1",
+            ));
+        }
+        if self.max_distance_between_queries == 0 {
+            return Err(Error::param(
+                "islands.max_distance_between_queries",
                 "must be at least 1",
             ));
         }
@@ -279,14 +288,18 @@ pub(crate) fn update_window(
     entry: EntryId,
 ) -> u32 {
     let entries = match &state.window {
-        Some(w) if entry - w.last_query <= params.max_distance_between_queries => {
+        Some(w)
+            if entry
+                .checked_sub(w.last_query)
+                .is_some_and(|d| d <= params.max_distance_between_queries) =>
+        {
             let (a1, a2) = (w.last_island.first as i64, w.last_island.last as i64);
             let (b1, b2) = (island.first as i64, island.last as i64);
             let overlap = (b1 <= a1 && a1 <= b2) || (a1 <= b1 && b1 <= a2);
             let fit =
                 overlap || (a1 - b2).max(b1 - a2) <= params.max_distance_between_groups as i64;
             if fit {
-                w.entries + 1
+                w.entries.saturating_add(1)
             } else {
                 1
             }
@@ -311,6 +324,36 @@ mod tests {
             score,
             common_words: 10,
         }
+    }
+
+    #[test]
+    fn slow_keyframe_rates_keep_queries_consistent() {
+        // DLoopDetector's truncation would give 2·0.4 → 0 entries between queries: no two
+        // queries could ever be consistent.
+        for f in [0.05, 0.3, 0.4, 0.49] {
+            let p = IslandParams::at_frequency(f);
+            assert!(p.max_distance_between_queries >= 1, "{f} Hz");
+            assert!(p.max_distance_between_groups >= 1, "{f} Hz");
+            p.validate().unwrap();
+        }
+        let mut state = IslandState::default();
+        let p = IslandParams::at_frequency(0.4);
+        let island = |e: EntryId| Island {
+            first: e,
+            last: e,
+            score: 0.5,
+            best_entry: e,
+            best_score: 0.5,
+        };
+        let counts: Vec<u32> = (0..4)
+            .map(|i| update_window(&p, &mut state, island(10 + i), 100 + i))
+            .collect();
+        assert_eq!(counts, vec![1, 2, 3, 4]);
+        let zero = IslandParams {
+            max_distance_between_queries: 0,
+            ..p
+        };
+        assert!(zero.validate().is_err());
     }
 
     #[test]

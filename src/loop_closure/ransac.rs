@@ -304,14 +304,17 @@ fn ransac(
 
 /// Estimates the two-view model of the correspondences `p1[i] ↔ p2[i]` (module docs).
 /// `stream` distinguishes verifications (the detector passes the two entry ids); `None`
-/// when no model reaches `min_inliers` inliers.
+/// when no model reaches `min_inliers` inliers, or when `p1` and `p2` differ in length
+/// (they are not correspondences).
 pub fn estimate(
     p1: &[Point],
     p2: &[Point],
     params: &RansacParams,
     stream: u64,
 ) -> Option<GeometricFit> {
-    debug_assert_eq!(p1.len(), p2.len());
+    if p1.len() != p2.len() {
+        return None;
+    }
     let seed = mix64(params.seed ^ mix64(stream));
     let mut rng_f = SplitMix64::new(seed);
     let mut rng_h = SplitMix64::new(mix64(seed ^ 0x4845_4f4d));
@@ -346,6 +349,16 @@ pub fn estimate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn mismatched_or_out_of_range_correspondences_give_no_model() {
+        let p1: Vec<Point> = (0..10).map(|i| [i as f64, (i * i) as f64]).collect();
+        let p2 = p1[..5].to_vec();
+        assert!(estimate(&p1, &p2, &RansacParams::default(), 0).is_none());
+        let all: Vec<usize> = (0..10).collect();
+        assert!(geometry::fundamental_eight_point(&p1, &p2, &all).is_none());
+        assert!(geometry::homography_dlt(&p1, &p2, &all).is_none());
+    }
 
     /// A deterministic stream of f64 in [0, 1).
     struct Uniform(SplitMix64);

@@ -547,10 +547,13 @@ fn parse(bytes: &[u8], name: &str, vocabulary: Arc<Vocabulary>) -> Result<LoopDe
                     let score = r.f64("island score")?;
                     let best_entry = r.u32("island best entry")?;
                     let best_score = r.f64("island best score")?;
+                    // The window's last query was a detection: at or before the last one.
                     let consistent = first <= best_entry
                         && best_entry <= last
                         && last < last_query
-                        && last_query < database.next_id()
+                        && last_detected.is_some_and(|d| last_query <= d)
+                        && entries >= 1
+                        && entries <= database.next_id()
                         && score.is_finite()
                         && best_score.is_finite();
                     if !consistent {
@@ -590,6 +593,13 @@ fn parse(bytes: &[u8], name: &str, vocabulary: Arc<Vocabulary>) -> Result<LoopDe
             for _ in 0..g {
                 let gat = r.pos;
                 let count = r.u32("group counter")?;
+                // A group gains one per detection: never more than the entries inserted.
+                if count > database.next_id() {
+                    return Err(r.error_at(
+                        gat,
+                        format!("group counter {count} exceeds the entries ever inserted"),
+                    ));
+                }
                 let s = r.u32("group size")?;
                 r.check_room(s as u64, 4, "group size")?;
                 let mut members = Vec::with_capacity(s as usize);
