@@ -122,6 +122,31 @@ impl FeatureVector {
         &self.0
     }
 
+    /// Checks the invariant of a direct index (what [`from_pairs`](Self::from_pairs) of a
+    /// transform's paths builds): node ids strictly increasing, no node without features, and
+    /// every feature index under one node only, lists ascending. A value deserialised from
+    /// elsewhere may break it; the database refuses such a direct index.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let mut seen: Vec<u32> = Vec::new();
+        for (k, (node, list)) in self.0.iter().enumerate() {
+            if k > 0 && self.0[k - 1].0 >= *node {
+                return Err(format!("nodes not strictly increasing at node {node}"));
+            }
+            if list.is_empty() {
+                return Err(format!("node {node} has no feature"));
+            }
+            if list.windows(2).any(|w| w[0] >= w[1]) {
+                return Err(format!("features of node {node} not strictly increasing"));
+            }
+            seen.extend_from_slice(list);
+        }
+        seen.sort_unstable();
+        if let Some(w) = seen.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("feature {} is under two nodes", w[0]));
+        }
+        Ok(())
+    }
+
     /// Number of nodes present.
     pub fn len(&self) -> usize {
         self.0.len()

@@ -454,16 +454,21 @@ impl Reader<'_> {
         let mut k = 0;
         for (&node, &c) in nodes.iter().zip(&counts) {
             let list = &features[k..k + c as usize];
-            if let Some(j) = (1..list.len()).find(|&j| list[j - 1] > list[j]) {
+            if let Some(j) = (1..list.len()).find(|&j| list[j - 1] >= list[j]) {
                 return Err(self.error_at(
                     features_at + 4 * (k + j),
-                    format!("features of node {node} not in increasing order"),
+                    format!("features of node {node} not strictly increasing"),
                 ));
             }
             pairs.extend(list.iter().map(|&f| (node, f)));
             k += c as usize;
         }
-        Ok(FeatureVector::from_pairs(pairs))
+        let features = FeatureVector::from_pairs(pairs);
+        // What is left of the invariant: a feature under two nodes.
+        features
+            .check()
+            .map_err(|reason| self.error_at(features_at, format!("feature vector: {reason}")))?;
+        Ok(features)
     }
 }
 

@@ -149,15 +149,20 @@ impl Database {
     ///
     /// Fails with [`Error::InvalidParameter`] (and leaves the database unchanged) when a word
     /// id is ≥ [`word_count`](Self::word_count), word ids are not strictly increasing, a value
-    /// is not in (0, [`MAX_VALUE`]] (NaN included), features are given to a database without direct index, or
-    /// all 2³² − 1 entry ids have been used. O(words of the entry).
+    /// is not in (0, [`MAX_VALUE`]] (NaN included), features are given to a database without direct index or
+    /// break [`FeatureVector::check`], or all 2³² − 1 entry ids have been used. O(words of
+    /// the entry + features).
     pub fn add(&mut self, bow: BowVector, features: Option<FeatureVector>) -> Result<EntryId> {
         self.check_bow(&bow, "bow")?;
-        if features.is_some() && !self.direct_index.is_enabled() {
-            return Err(Error::param(
-                "features",
-                "this database has no direct index (DirectIndex::None)",
-            ));
+        if let Some(f) = &features {
+            if !self.direct_index.is_enabled() {
+                return Err(Error::param(
+                    "features",
+                    "this database has no direct index (DirectIndex::None)",
+                ));
+            }
+            f.check()
+                .map_err(|reason| Error::param("features", reason))?;
         }
         if self.next_id == EntryId::MAX {
             return Err(Error::param("bow", "all 2^32 - 1 entry ids have been used"));

@@ -244,6 +244,41 @@ fn remove_everything_then_add() {
 }
 
 #[test]
+fn direct_indexes_that_break_the_invariant_are_refused_and_valid_ones_round_trip() {
+    let mut db = Database::new(ScoringType::L1, 10, DirectIndex::Levels(1)).unwrap();
+    let bow = BowVector::from_sorted(vec![(3, 0.5), (7, 0.5)]).unwrap();
+    // Only deserialisation can build these; each would be saved and then refused on load.
+    for json in [
+        "[[9,[1]],[4,[2]]]", // nodes out of order
+        "[[5,[]]]",          // a node without features
+        "[[5,[2,1]]]",       // features out of order
+        "[[5,[1,1]]]",       // a feature twice
+        "[[4,[1]],[5,[1]]]", // a feature under two nodes
+    ] {
+        let fv: FeatureVector = serde_json::from_str(json).unwrap();
+        assert!(
+            matches!(
+                db.add(bow.clone(), Some(fv)),
+                Err(Error::InvalidParameter {
+                    name: "features",
+                    ..
+                })
+            ),
+            "{json}"
+        );
+        assert!(db.is_empty(), "{json}: the database changed");
+    }
+    let good = FeatureVector::from_pairs(vec![(5, 2), (4, 0), (5, 1)]);
+    good.check().unwrap();
+    db.add(bow, Some(good.clone())).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("db.tvdb");
+    db.save(&path, 7).unwrap();
+    let loaded = Database::load(&path, Some(7)).unwrap();
+    assert_eq!(loaded.feature_vector(0), Some(&good));
+}
+
+#[test]
 fn invalid_vectors_are_typed_errors() {
     let mut db = Database::new(ScoringType::L1, 10, DirectIndex::None).unwrap();
     let bad_id = BowVector::from_sorted(vec![(3, 0.5), (10, 0.5)]).unwrap();
