@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use thermal_vpr::preprocess::Role;
 use thermal_vpr::scoring::ScoringType;
 use thermal_vpr::vocabulary::{TrainParams, TrainProgress, TrainStage, Vocabulary, WeightingType};
 use thermal_vpr::{Error, Result};
@@ -97,7 +98,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let files = expand_images(&args.images)?;
     let t0 = Instant::now();
-    let features = extract_all(&files, &args.features, &[])?;
+    let features = extract_all(&files, &args.features, &[], Role::Database)?;
     let descriptors: Vec<_> = features.into_iter().map(|f| f.descriptors).collect();
     let total: usize = descriptors.iter().map(Vec::len).sum();
     if total == 0 {

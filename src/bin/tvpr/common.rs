@@ -181,14 +181,17 @@ pub struct FeatureArgs {
 
 /// Loads, preprocesses and extracts every image in parallel, in order, with a progress bar.
 /// `shin` without a reference uses the pooled statistics of `reference` frames (or of the
-/// images themselves when `reference` is empty).
+/// images themselves when `reference` is empty). `role` says which side of the preprocessor
+/// the images are on: an asymmetric translator translates queries only, so the database
+/// (`tvpr index`) and its vocabulary (`tvpr build-vocab`) get min–max AGC.
 pub fn extract_all(
     files: &[PathBuf],
     args: &FeatureArgs,
     reference: &[PathBuf],
+    role: thermal_vpr::preprocess::Role,
 ) -> Result<Vec<thermal_vpr::Features>> {
     use rayon::prelude::*;
-    use thermal_vpr::preprocess::{Role, TranslatorOptions};
+    use thermal_vpr::preprocess::TranslatorOptions;
     let reference_frames: Vec<ThermalFrame> = if needs_reference_frames(&args.preprocess)? {
         let from = if reference.is_empty() {
             files
@@ -202,8 +205,8 @@ pub fn extract_all(
         Vec::new()
     };
     let refs: Vec<&ThermalFrame> = reference_frames.iter().collect();
-    let pre = build_preprocessor(&args.preprocess, &refs, &TranslatorOptions::default())?
-        .for_role(Role::Query);
+    let pre =
+        build_preprocessor(&args.preprocess, &refs, &TranslatorOptions::default())?.for_role(role);
     let extractor = build_extractor(args.extractor, args.features, args.mode)?;
     let bar = progress(files.len() as u64, "extracting");
     let out = files

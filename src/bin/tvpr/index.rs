@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use thermal_vpr::database::{Database, DirectIndex};
+use thermal_vpr::preprocess::Role;
 use thermal_vpr::vocabulary::Vocabulary;
 use thermal_vpr::{Error, Result};
 
@@ -51,7 +52,7 @@ pub fn sidecar_path(db: &Path) -> PathBuf {
 pub fn run(args: &Args) -> Result<()> {
     let vocabulary = Vocabulary::load_any(&args.vocab)?;
     let files = expand_images(&args.images)?;
-    let features = extract_all(&files, &args.features, &[])?;
+    let features = extract_all(&files, &args.features, &[], Role::Database)?;
     let direct = match args.direct_index_levels {
         Some(l) => DirectIndex::Levels(l),
         None => DirectIndex::None,

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use thermal_vpr::database::Database;
+use thermal_vpr::preprocess::Role;
 use thermal_vpr::vocabulary::Vocabulary;
 use thermal_vpr::{Error, Result};
 
@@ -44,7 +45,12 @@ pub fn run(args: &Args) -> Result<()> {
     let bytes = std::fs::read(&side_path).map_err(|e| Error::io(&side_path, e))?;
     let sidecar: Sidecar = serde_json::from_slice(&bytes)
         .map_err(|e| Error::format(side_path.display().to_string(), e.to_string()))?;
-    let features = extract_all(std::slice::from_ref(&args.image), &sidecar.features, &[])?;
+    let features = extract_all(
+        std::slice::from_ref(&args.image),
+        &sidecar.features,
+        &[],
+        Role::Query,
+    )?;
     let bow = vocabulary.transform(&features[0].descriptors);
     let results = db.query(&bow, args.top, None)?;
     let image_of = |id: u32| {
