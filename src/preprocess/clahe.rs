@@ -100,15 +100,13 @@ fn clahe_u8(image: &GrayImage, clip_limit: f64, tiles_x: u32, tiles_y: u32) -> G
     let (w, h) = (image.width() as usize, image.height() as usize);
     let src = image.as_raw();
     let (tx_n, ty_n) = (tiles_x as usize, tiles_y as usize);
-    let ext_w = if w % tx_n == 0 {
-        w
+    // OpenCV's padding (`CLAHE_Impl::apply`): when either side is not a multiple of its tile
+    // count, *both* sides grow by `tiles − side % tiles` (reflect-101), so a side that was a
+    // multiple gains a whole tile count of pixels.
+    let (ext_w, ext_h) = if w % tx_n == 0 && h % ty_n == 0 {
+        (w, h)
     } else {
-        w + tx_n - w % tx_n
-    };
-    let ext_h = if h % ty_n == 0 {
-        h
-    } else {
-        h + ty_n - h % ty_n
+        (w + tx_n - w % tx_n, h + ty_n - h % ty_n)
     };
     let (tw, th) = (ext_w / tx_n, ext_h / ty_n);
     let area = tw * th;
