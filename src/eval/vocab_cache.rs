@@ -4,7 +4,8 @@
 //!
 //! The key is the XXH3-64 of a text that lists, one per line: a format version; the row's
 //! parsed preprocessor spec; the **contents** of every file the spec reads (translator model,
-//! its `styles.json`, a style file, a Shin reference frame); for `shin` with database
+//! the styles files beside it, `<stem>.styles.json` and `styles.json`, a style file, a Shin
+//! reference frame); for `shin` with database
 //! statistics, the database frames (path, time); the extractor's description; the
 //! clustering parameters; and every training frame (path, time, file size and modification
 //! time). The vocabulary goes to `<dir>/<row>-<key>.tvv` (native format) with the key's text
@@ -19,6 +20,7 @@ use twox_hash::XxHash3_64;
 use crate::atomic::write_bytes_atomic;
 use crate::dataset::FrameRef;
 use crate::error::{Error, Result};
+use crate::preprocess::translator::StyleBook;
 use crate::preprocess::{PreprocessSpec, ShinReference, StyleChoice};
 use crate::vocabulary::{TrainParams, Vocabulary};
 
@@ -41,7 +43,9 @@ fn spec_files(spec: &PreprocessSpec) -> Vec<(PathBuf, bool)> {
     match spec {
         PreprocessSpec::Translator { model, style, .. } => {
             let mut files = vec![(model.clone(), true)];
-            files.push((model.with_file_name("styles.json"), false));
+            // Both places a styles file is looked for (`<stem>.styles.json` first, which
+            // `tvpr select-style` may write), whichever exist.
+            files.extend(StyleBook::paths_beside(model).map(|p| (p, false)));
             if let StyleChoice::File(f) = style {
                 files.push((f.clone(), true));
             }
@@ -210,6 +214,21 @@ mod tests {
         // A missing model is an error, not a silent key.
         let t: PreprocessSpec = "translator:/nonexistent/m.onnx".parse().unwrap();
         assert!(cache_key(&t, &[], "orb", &params, &frames).is_err());
+        // Either styles file beside the model is part of the key (`tvpr select-style`
+        // writes `<stem>.styles.json` when there is no `styles.json`).
+        let model = dir.path().join("m.onnx");
+        std::fs::write(&model, b"model").unwrap();
+        let t: PreprocessSpec = format!("translator:{}", model.display()).parse().unwrap();
+        let bare = cache_key(&t, &[], "orb", &params, &frames).unwrap().hash;
+        let stem_styles = dir.path().join("m.styles.json");
+        std::fs::write(&stem_styles, b"{\"a\": 1}").unwrap();
+        let with_stem = cache_key(&t, &[], "orb", &params, &frames).unwrap().hash;
+        assert_ne!(bare, with_stem);
+        std::fs::write(&stem_styles, b"{\"a\": 2}").unwrap();
+        assert_ne!(
+            with_stem,
+            cache_key(&t, &[], "orb", &params, &frames).unwrap().hash
+        );
 
         let cache = dir.path().join("cache");
         assert!(lookup(&cache, "minmax", &k1).is_none());
