@@ -243,7 +243,7 @@ fn matrix(value: &str) -> std::result::Result<Vec<f64>, String> {
             .collect::<std::result::Result<Vec<_>, _>>()?
     };
     if let (Some(r), Some(c)) = (rows, cols) {
-        if r * c != numbers.len() {
+        if r.checked_mul(c) != Some(numbers.len()) {
             return Err(format!("rows {r} x cols {c} but {} numbers", numbers.len()));
         }
     }
@@ -335,6 +335,15 @@ distortion_model: equidistant\ndistortion_coefficients:\n  rows: 1\n  cols: 4\n 
         let k = CameraIntrinsics::parse(echo, "e").unwrap();
         assert_eq!((k.width, k.fx, k.cy), (64, 50.0, 24.0));
         assert!(k.distortion.is_empty() && k.distortion_model.is_none());
+    }
+
+    #[test]
+    fn huge_matrix_dimensions_are_errors_not_overflows() {
+        // rows × cols overflowed: a panic with overflow checks (`cargo test`), a wrapped
+        // product in release.
+        let huge = "image_width: 320\nimage_height: 240\n\
+camera_matrix: {rows: 4294967296, cols: 4294967296, data: [200, 0, 160, 0, 201, 120, 0, 0, 1]}\n";
+        assert!(CameraIntrinsics::parse(huge, "h").is_err());
     }
 
     #[test]

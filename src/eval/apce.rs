@@ -81,6 +81,12 @@ pub fn apce(pairs: &[(GrayImage, GrayImage)]) -> Result<Apce> {
         return Err(Error::Empty("APCE needs at least one image pair".into()));
     }
     for (i, (s, t)) in pairs.iter().enumerate() {
+        if s.width() == 0 || s.height() == 0 {
+            return Err(Error::InvalidImage(format!(
+                "APCE pair {i}: the source is empty ({:?})",
+                s.dimensions()
+            )));
+        }
         if s.dimensions() != t.dimensions() {
             return Err(Error::InvalidImage(format!(
                 "APCE pair {i}: source is {:?}, translation is {:?}",
@@ -163,5 +169,18 @@ mod tests {
         assert!(r.curve.iter().all(Option::is_none));
         assert_eq!(r.value, 0.0);
         assert!(apce(&[]).is_err());
+    }
+
+    #[test]
+    fn empty_images_are_typed_errors_not_panics() {
+        for (w, h) in [(0, 8), (8, 0), (0, 0)] {
+            let e = GrayImage::new(w, h);
+            assert!(matches!(
+                apce(&[(e.clone(), e.clone())]),
+                Err(Error::InvalidImage(_))
+            ));
+            let g = super::super::canny::CannyGradient::new(&e);
+            drop(g);
+        }
     }
 }

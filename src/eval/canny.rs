@@ -76,6 +76,9 @@ fn kernels(sigma: f64) -> (Vec<f64>, Vec<f64>) {
 fn convolve(src: &[f64], w: usize, h: usize, k: &[f64], horizontal: bool) -> Vec<f64> {
     let r = k.len() / 2;
     let mut out = vec![0.0; w * h];
+    if w == 0 || h == 0 {
+        return out;
+    }
     if horizontal {
         let mut padded = vec![0.0; w + 2 * r];
         for y in 0..h {

@@ -36,7 +36,9 @@ pub fn run(args: &Args) -> Result<()> {
     let sources = super::common::expand_images(std::slice::from_ref(&args.source))?;
     let mut pairs_paths = Vec::new();
     for s in &sources {
-        let name = s.file_name().expect("listed files have names");
+        let name = s.file_name().ok_or_else(|| {
+            Error::param("source", format!("{} does not name a file", s.display()))
+        })?;
         let t = args.translated.join(name);
         if !t.is_file() {
             return Err(Error::Dataset {
