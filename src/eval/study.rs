@@ -157,7 +157,8 @@ pub enum VocabularySource {
     File(PathBuf),
     /// One in-memory vocabulary for every row.
     Given(Arc<Vocabulary>),
-    /// One vocabulary per row, trained on these frames with the row's preprocessor.
+    /// One vocabulary per row, trained on these frames with the row's database-side
+    /// preprocessor.
     Train(TrainingSet),
 }
 

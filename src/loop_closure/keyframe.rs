@@ -48,7 +48,7 @@ impl KeyframeInput {
     }
 
     /// Checks what can be checked without the detector: as many keypoints as descriptors,
-    /// at most 2³² − 1 of them, finite timestamp and keypoint coordinates and angles.
+    /// at most 2³² − 2 of them, finite timestamp and keypoint coordinates and angles.
     pub(crate) fn validate(&self) -> Result<()> {
         if self.keypoints.len() != self.descriptors.len() {
             return Err(Error::param(

@@ -101,7 +101,7 @@ impl LoopCandidate {
 pub enum DetectionStatus {
     /// A loop was found and verified.
     LoopDetected,
-    /// Too early: the first `dislocal` keyframes (islands), or fewer than
+    /// Too early: entries 0 to `dislocal` inclusive, removed ones counted (islands), or fewer than
     /// `min_keyframes_since_loop` keyframes since the last loop (covisibility).
     TooSoon,
     /// The database had no (old enough, unconnected) entry sharing a word.

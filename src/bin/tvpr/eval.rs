@@ -42,8 +42,8 @@ pub struct Args {
     /// A vocabulary file shared by every row (native format, or ORBvoc.txt by extension).
     #[arg(long, conflicts_with = "train_seq")]
     vocab: Option<PathBuf>,
-    /// Train one vocabulary per row on these sequences (comma-separated), preprocessed with
-    /// the row's preprocessor [default without --vocab: kaist_morning, kaist_afternoon and
+    /// Train one vocabulary per row on these sequences (comma-separated), preprocessed as the
+    /// row's database (min–max for an asymmetric translator) [default without --vocab: kaist_morning, kaist_afternoon and
     /// kaist_evening, those the training dataset has].
     #[arg(long, value_delimiter = ',')]
     train_seq: Vec<String>,
