@@ -161,7 +161,30 @@ impl ShinAffine {
 
     /// Moment matching to `stats`, with the window `μ_ref ± k·σ_ref` (k = 2.5 covers about
     /// 99 % of a normal histogram). A zero σ_ref falls back to a one-count window.
+    ///
+    /// The reference cancels out here: with `a = σ_ref/σ_q` and that window the output is
+    /// `255·((I − μ_q)/σ_q + k)/(2k)`, a per-frame z-score stretch of ±k standard deviations,
+    /// whatever the reference (as long as `k·σ_ref ≥ 0.5`). The reference matters with an
+    /// explicit window ([`ShinAffine::new`]) or with correspondences (the other estimators).
+    ///
+    /// Fails with [`Error::InvalidParameter`] unless the mean is finite, σ_ref finite and
+    /// ≥ 0, and `k` finite and > 0.
     pub fn moments(stats: ReferenceStats, k: f64) -> Result<Self> {
+        if !(stats.mean.is_finite() && stats.std.is_finite() && stats.std >= 0.0) {
+            return Err(Error::param(
+                "shin reference",
+                format!(
+                    "need a finite mean and a finite σ ≥ 0, got {} and {}",
+                    stats.mean, stats.std
+                ),
+            ));
+        }
+        if !(k.is_finite() && k > 0.0) {
+            return Err(Error::param(
+                "shin k",
+                format!("need a finite k > 0, got {k}"),
+            ));
+        }
         let half = (k * stats.std).max(0.5);
         Self::new(
             AffineEstimator::Moments(stats),
@@ -265,6 +288,21 @@ mod tests {
         let r = Arc::new(frame(vec![0; 16]));
         let p = ShinAffine::shin_slope(r).unwrap();
         assert!(p.apply(&frame(vec![0; 16])).is_ok());
+    }
+
+    #[test]
+    fn moment_matching_with_its_own_window_does_not_depend_on_the_reference() {
+        let q = frame((0..64).map(|i| 1000 + 37 * (i % 11) + 5 * i).collect());
+        let out = |mean, std| {
+            ShinAffine::moments(ReferenceStats { mean, std }, 2.5)
+                .unwrap()
+                .apply(&q)
+                .unwrap()
+        };
+        assert_eq!(out(4000.0, 300.0), out(1000.0, 50.0));
+        for (mean, std, k) in [(4000.0, -300.0, 2.5), (f64::NAN, 1.0, 2.5), (1.0, 1.0, 0.0)] {
+            assert!(ShinAffine::moments(ReferenceStats { mean, std }, k).is_err());
+        }
     }
 
     #[test]
