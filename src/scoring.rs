@@ -179,7 +179,8 @@ impl ScoringType {
         match self {
             ScoringType::L1 => {
                 let (s, n) = common.sum(|v, w| (v - w).abs() - v.abs() - w.abs());
-                (-s / 2.0, n)
+                // 0 − s, not −s: a sum of +0 terms gives +0, not −0 (which sorts below +0).
+                ((0.0 - s) / 2.0, n)
             }
             ScoringType::L2 => {
                 let (s, n) = common.sum(|v, w| v * w);

@@ -403,6 +403,27 @@ fn orbvoc_round_trip_is_exact() {
     }
 }
 
+#[test]
+fn orbvoc_export_refuses_a_tree_orb_slam_cannot_read() {
+    let images = clustered(4, 300, 60, 11);
+    let params = TrainParams {
+        k: 21,
+        depth: 1,
+        ..TrainParams::default()
+    };
+    let voc = Vocabulary::train(&images, &params, &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ORBvoc.txt");
+    assert!(matches!(
+        voc.save_any(&path),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(!path.exists());
+    assert!(voc.write_orbvoc(Vec::new()).is_err());
+    // The native format has no such limit.
+    voc.save_any(dir.path().join("v.tvv")).unwrap();
+}
+
 /// A small file in ORB-SLAM's own layout (6 significant digits, trailing newline).
 const ORBVOC_SMALL: &str = "2 2  0 0
 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0  0

@@ -196,9 +196,9 @@ impl Database {
     /// Removes entry `id`: later queries never return it and its id is not reused.
     ///
     /// Fails with [`Error::InvalidParameter`] when there is no such entry (never added, or
-    /// already removed). Amortised O(words of the entry): the postings are dropped by the
-    /// next compaction (see [`Database::compact`]), which runs here once removed entries or
-    /// their postings exceed a quarter of the live ones.
+    /// already removed). Amortised O(1 + words of the entry): the postings are dropped by the
+    /// next compaction (see [`Database::compact`]), which runs here once the removed entries
+    /// and their postings, counted together, exceed a quarter of the live ones.
     pub fn remove(&mut self, id: EntryId) -> Result<()> {
         let slot = self
             .slot_of(id)
@@ -210,10 +210,11 @@ impl Database {
         self.live -= 1;
         self.live_postings -= n;
         self.dead_postings += n;
+        // Each entry weighs 1 + its words, so a compaction, O(slots + postings), follows at
+        // least a quarter of that weight in removals (a million empty entries are not
+        // compacted at every removal of one small entry).
         let dead_slots = self.entries.len() - self.live;
-        if dead_slots > self.live / COMPACT_FRACTION
-            || self.dead_postings > self.live_postings / COMPACT_FRACTION
-        {
+        if dead_slots + self.dead_postings > (self.live + self.live_postings) / COMPACT_FRACTION {
             self.compact();
         }
         Ok(())

@@ -435,10 +435,16 @@ impl Database {
         let err = match self.scoring {
             ScoringType::L1 => {
                 let nq = qn.words as f64;
-                let gamma = nq * F32_UNIT / (1.0 - nq * F32_UNIT);
-                let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
-                let f64_part = 4.0 * (nq + e.words as f64 + 4.0) * F64_UNIT * (qn.norm1 + e.norm1);
-                g / (1.0 - g) * sum + 4.0 * nq * VALUE_ABS + f64_part
+                if nq * F32_UNIT >= 0.25 {
+                    // γₙ is no bound this far (2²² query words or more): no pruning.
+                    f64::INFINITY
+                } else {
+                    let gamma = nq * F32_UNIT / (1.0 - nq * F32_UNIT);
+                    let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
+                    let f64_part =
+                        4.0 * (nq + e.words as f64 + 4.0) * F64_UNIT * (qn.norm1 + e.norm1);
+                    g / (1.0 - g) * sum + 4.0 * nq * VALUE_ABS + f64_part
+                }
             }
             ScoringType::Kl => {
                 // mag bounds Σc q|p| and the magnitudes of `ScoringType::score`'s terms.

@@ -279,6 +279,20 @@ fn direct_indexes_that_break_the_invariant_are_refused_and_valid_ones_round_trip
 }
 
 #[test]
+fn an_l1_score_of_zero_is_positive_zero_and_meets_a_zero_threshold() {
+    // |1e-17 − 1| − 1e-17 − 1 rounds to exactly 0: the score was −0, which sorts below +0.
+    let mut db = Database::new(ScoringType::L1, 10, DirectIndex::None).unwrap();
+    db.add(BowVector::from_sorted(vec![(7, 1.0)]).unwrap(), None)
+        .unwrap();
+    let q = BowVector::from_sorted(vec![(7, 1e-17), (8, 1.0)]).unwrap();
+    let all = db.query(&q, 10, None).unwrap();
+    assert_eq!(all.len(), 1);
+    assert_eq!(all[0].score.to_bits(), 0.0f64.to_bits());
+    let at_least = db.query_at_least(&q, 10, None, 0.0).unwrap();
+    assert_eq!(at_least.results, all);
+}
+
+#[test]
 fn invalid_vectors_are_typed_errors() {
     let mut db = Database::new(ScoringType::L1, 10, DirectIndex::None).unwrap();
     let bad_id = BowVector::from_sorted(vec![(3, 0.5), (10, 0.5)]).unwrap();

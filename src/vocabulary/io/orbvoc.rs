@@ -423,16 +423,35 @@ impl Vocabulary {
         String::from_utf8(self.to_orbvoc_bytes()).expect("ASCII output")
     }
 
-    /// Writes the vocabulary as `ORBvoc.txt` to `writer`.
+    /// Writes the vocabulary as `ORBvoc.txt` to `writer`. Fails with
+    /// [`Error::InvalidParameter`] when k or L is beyond what ORB-SLAM's loader (and
+    /// [`Vocabulary::import_orbvoc`]) accepts: k ≤ 20, L ≤ 10.
     pub fn write_orbvoc(&self, mut writer: impl Write) -> Result<()> {
+        self.check_orbvoc_limits()?;
         writer
             .write_all(&self.to_orbvoc_bytes())
             .map_err(|e| Error::io("<writer>", e))
     }
 
-    /// Exports the vocabulary as an `ORBvoc.txt` file, atomically (`crate::atomic`).
+    /// Exports the vocabulary as an `ORBvoc.txt` file, atomically (`crate::atomic`). Fails
+    /// as [`write_orbvoc`](Self::write_orbvoc) for a k or L beyond ORB-SLAM's limits.
     pub fn export_orbvoc(&self, path: impl AsRef<Path>) -> Result<()> {
+        self.check_orbvoc_limits()?;
         crate::atomic::write_bytes_atomic(path.as_ref(), &self.to_orbvoc_bytes())
+    }
+
+    fn check_orbvoc_limits(&self) -> Result<()> {
+        let (k, depth) = (self.k() as i64, self.depth() as i64);
+        if k > MAX_K || depth > MAX_L {
+            return Err(Error::param(
+                "vocabulary",
+                format!(
+                    "k = {k}, L = {depth}: ORBvoc.txt readers (ORB-SLAM's and ours) accept \
+                     k ≤ {MAX_K} and L ≤ {MAX_L}; save it in the native format instead"
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
