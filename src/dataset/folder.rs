@@ -336,16 +336,39 @@ fn parse_rows<'a>(text: &'a str, source: &str) -> Result<(bool, Vec<PoseRow<'a>>
 /// Writes a generic-format `poses.csv` for frames that already sit in `frames/` (a `file`
 /// column with paths relative to `frames/`, then `timestamp,x,y,z,yaw` with yaw in degrees),
 /// atomically. Useful to convert another dataset into this format.
+///
+/// Fails with [`Error::InvalidParameter`], writing nothing, for what the reader would refuse
+/// or misread: a name that is empty, has surrounding spaces, a comma or a line break, or
+/// starts with `#` (a comment line); timestamps that do not strictly increase; a position
+/// or yaw that is not finite.
 pub fn write_poses_csv(dir: &Path, frames: &[(PathBuf, u64, Pose)]) -> Result<()> {
     let mut text = String::from("file,timestamp,x,y,z,yaw\n");
+    let mut previous: Option<u64> = None;
     for (file, t, p) in frames {
         let name = file.to_str().ok_or_else(|| {
             Error::param("frames", format!("{} is not valid UTF-8", file.display()))
         })?;
-        if name.contains([',', '\n', '\r']) || name.trim() != name || name.is_empty() {
+        if name.contains([',', '\n', '\r'])
+            || name.trim() != name
+            || name.is_empty()
+            || name.starts_with('#')
+        {
             return Err(Error::param(
                 "frames",
                 format!("file name {name:?} cannot be written to a CSV field"),
+            ));
+        }
+        if previous.is_some_and(|q| *t <= q) {
+            return Err(Error::param(
+                "frames",
+                format!("{name}: timestamp {t} does not follow the previous one"),
+            ));
+        }
+        previous = Some(*t);
+        if ![p.x, p.y, p.z, p.yaw].iter().all(|v| v.is_finite()) {
+            return Err(Error::param(
+                "frames",
+                format!("{name}: the pose is not finite"),
             ));
         }
         text.push_str(&format!(
@@ -357,4 +380,32 @@ pub fn write_poses_csv(dir: &Path, frames: &[(PathBuf, u64, Pose)]) -> Result<()
         ));
     }
     crate::atomic::write_bytes_atomic(&dir.join(POSES_FILE), text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poses_csv_refuses_what_its_reader_would_refuse_or_skip() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = Pose::default();
+        let ok = |name: &str, t: u64| (PathBuf::from(name), t, p);
+        write_poses_csv(dir.path(), &[ok("a.png", 1), ok("b.png", 2)]).unwrap();
+        let nan = Pose {
+            x: f64::NAN,
+            ..Pose::default()
+        };
+        for frames in [
+            vec![ok("#a.png", 1)],
+            vec![ok("a.png", 2), ok("b.png", 2)],
+            vec![ok("a.png", 3), ok("b.png", 1)],
+            vec![(PathBuf::from("a.png"), 1, nan)],
+        ] {
+            assert!(matches!(
+                write_poses_csv(dir.path(), &frames),
+                Err(Error::InvalidParameter { .. })
+            ));
+        }
+    }
 }

@@ -22,7 +22,7 @@
 
 use std::path::Path;
 
-use super::pose::{parse_seconds_to_ns, quaternion_to_rpy, Pose, PoseTrack, TimedPose};
+use super::pose::{parse_seconds_to_ns, quaternion_to_rpy, wrap_angle, Pose, PoseTrack, TimedPose};
 use super::table::{is_numeric, read_text, rows};
 use crate::error::{Error, Result};
 
@@ -100,7 +100,13 @@ pub fn parse_pose_text(text: &str, source_name: &str) -> Result<PoseFile> {
         }
         let (roll, pitch, yaw) = match n {
             4 => (0.0, 0.0, 0.0),
-            7 => (v[3].to_radians(), v[4].to_radians(), v[5].to_radians()),
+            // Wrapped to (−π, π] as interpolated poses are, so that a frame at a row's time
+            // and one a nanosecond later agree.
+            7 => (
+                wrap_angle(v[3].to_radians()),
+                wrap_angle(v[4].to_radians()),
+                wrap_angle(v[5].to_radians()),
+            ),
             _ => quaternion_to_rpy(v[3], v[4], v[5], v[6])
                 .ok_or_else(|| err(row.line, "quaternion has zero norm".into()))?,
         };
@@ -153,6 +159,13 @@ fn parse_time_ns(field: &str) -> Option<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn angles_of_rows_are_wrapped_like_interpolated_ones() {
+        let body = "1566535440.0,0,0,0,0.0,0.0,359.0\n1566535441.0,1,0,0,0.0,0.0,359.0\n";
+        let p = parse_pose_text(body, "w").unwrap().track.poses()[0].pose;
+        assert!((p.yaw + 1f64.to_radians()).abs() < 1e-12, "{}", p.yaw);
+    }
 
     #[test]
     fn header_and_no_header_give_the_same_track() {

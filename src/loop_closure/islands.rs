@@ -7,8 +7,9 @@
 //! 2. Query the database for the `max_db_results` best entries with id < t − `dislocal`
 //!    (DBoW2's `max_id`); none → no detection.
 //! 3. With `use_nss`, the normalising factor η₀ = s(vₜ, vₜ₋₁) is the score of the keyframe
-//!    against the previous present keyframe; if η₀ < `min_nss_factor` (0.005) nothing is
-//!    detected. Results with s < `alpha`·η₀ are dropped (i.e. a normalised score
+//!    against the previous present keyframe; if η₀ < `min_nss_factor` (0.005), or η₀ ≤ 0
+//!    (no previous keyframe, or no word in common: the normalised score would be infinite),
+//!    nothing is detected. Results with s < `alpha`·η₀ are dropped (i.e. a normalised score
 //!    η = s/η₀ < α; without `use_nss`, s < α). (η₀ is computed before the query, which then
 //!    re-scores only the candidates that can reach the threshold or be the best result:
 //!    [`Database::query_at_least`]; the outcome is the same as querying first.)
@@ -204,7 +205,8 @@ pub(crate) fn detect(
     } else {
         None
     };
-    let low_nss = nss_factor.is_some_and(|f| f.is_nan() || f < params.min_nss_factor);
+    // η₀ ≤ 0 is low whatever the factor: a normalised score s/η₀ would be infinite.
+    let low_nss = nss_factor.is_some_and(|f| f.is_nan() || f <= 0.0 || f < params.min_nss_factor);
     let threshold = if low_nss {
         // Nothing can be accepted: the query only tells whether there are results.
         f64::INFINITY

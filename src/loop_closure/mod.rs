@@ -330,6 +330,10 @@ impl LoopDetector {
             .transform_with_direct_index(&keyframe.descriptors, self.levels_up());
         let entry = self.database.next_id();
         // Covisibility strategy: continue the feature tracks of the previous keyframes.
+        let next_track_before = match &self.strategy {
+            StrategyState::Covisibility(state) => Some(state.tracks.next),
+            _ => None,
+        };
         let tracked = match (&self.params.strategy, &mut self.strategy) {
             (Strategy::Covisibility(p), StrategyState::Covisibility(state)) => {
                 let angles: Vec<f32> = keyframe.keypoints.iter().map(|k| k.angle).collect();
@@ -371,10 +375,15 @@ impl LoopDetector {
         let entry = match added {
             Ok(e) => e,
             Err(e) => {
+                // A refused keyframe leaves the detector as it was: its tracks and the track
+                // ids it took are given back.
                 if let (Some((tracks, _, _)), StrategyState::Covisibility(state)) =
                     (&tracked, &mut self.strategy)
                 {
                     state.tracks.forget(entry, tracks);
+                    if let Some(next) = next_track_before {
+                        state.tracks.next = next;
+                    }
                 }
                 return Err(e);
             }
