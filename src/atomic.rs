@@ -10,10 +10,11 @@ use crate::error::{Error, Result};
 
 /// Writes a file atomically: `write` fills a buffered temporary file beside `path`
 /// (`.<name>.<random>.tmp`, created exclusively, so concurrent writers of one path, in this
-/// process or another, never share it), which is synced and then renamed to `path`; the
-/// folder is then synced too (best effort), so that the rename survives a power cut. On any
-/// error the temporary file is removed and `path` is left as it was. Of concurrent writers of
-/// one path, the last rename wins and the file always holds one writer's whole output.
+/// process or another, never share it; its mode is `File::create`'s, 0o666 less the umask),
+/// which is synced and then renamed to `path`; the folder is then synced too (best effort),
+/// so that the rename survives a power cut. On any error the temporary file is removed and
+/// `path` is left as it was. Of concurrent writers of one path, the last rename wins and the
+/// file always holds one writer's whole output.
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut BufWriter<File>) -> Result<()>,
@@ -27,11 +28,17 @@ where
     };
     // The name's first 64 characters keep the temporary name within NAME_MAX.
     let stem: String = file_name.to_string_lossy().chars().take(64).collect();
-    let temp = tempfile::Builder::new()
-        .prefix(&format!(".{stem}."))
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| Error::io(&dir, e))?;
+    let prefix = format!(".{stem}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    // The mode `File::create` gives, 0o666 less the umask: tempfile's own default, 0o600,
+    // would make every file saved this way private to its owner.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let temp = builder.tempfile_in(&dir).map_err(|e| Error::io(&dir, e))?;
     // Dropping `temp_path` before it is persisted removes the temporary file.
     let (file, temp_path) = temp.into_parts();
     let mut writer = BufWriter::with_capacity(1 << 20, file);
@@ -106,6 +113,19 @@ mod tests {
         );
         let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(leftovers.len(), 1, "temporary files left behind");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn saved_files_get_the_mode_file_create_gives() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        File::create(&plain).unwrap();
+        let saved = dir.path().join("saved");
+        write_bytes_atomic(&saved, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&saved), mode(&plain));
     }
 
     #[test]
