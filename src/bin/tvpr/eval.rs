@@ -43,8 +43,8 @@ pub struct Args {
     #[arg(long, conflicts_with = "train_seq")]
     vocab: Option<PathBuf>,
     /// Train one vocabulary per row on these sequences (comma-separated), preprocessed as the
-    /// row's database (min–max for an asymmetric translator) [default without --vocab: kaist_morning, kaist_afternoon and
-    /// kaist_evening, those the training dataset has].
+    /// row's database (min–max for an asymmetric translator) [default without --vocab:
+    /// kaist_morning, kaist_afternoon and kaist_evening, those the training dataset has].
     #[arg(long, value_delimiter = ',')]
     train_seq: Vec<String>,
     /// Dataset holding the training sequences [default: --dataset].
