@@ -329,7 +329,10 @@ impl LoopDetector {
             .vocabulary
             .transform_with_direct_index(&keyframe.descriptors, self.levels_up());
         let entry = self.database.next_id();
-        // Covisibility strategy: continue the feature tracks of the previous keyframes.
+        // Covisibility strategy: continue the feature tracks of the previous keyframes. With
+        // the caller's graph the tracks give this keyframe no edge, so its features start new
+        // tracks without the guided matching (a later keyframe inserted without a graph still
+        // continues them).
         let next_track_before = match &self.strategy {
             StrategyState::Covisibility(state) => Some(state.tracks.next),
             _ => None,
@@ -342,10 +345,15 @@ impl LoopDetector {
                     descriptors: &keyframe.descriptors,
                     angles: &angles,
                 };
+                let tracked_keyframes = if covisible.is_some() {
+                    0
+                } else {
+                    p.track_keyframes
+                };
                 let previous: Vec<PreviousMatches<'_>> = self
                     .store
                     .before(entry)
-                    .take(p.track_keyframes)
+                    .take(tracked_keyframes)
                     .filter_map(|k| {
                         let old_side = MatchSide {
                             features: self.database.feature_vector(k.entry)?,

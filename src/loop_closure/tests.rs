@@ -206,6 +206,28 @@ fn covisibility_is_derived_from_tracks_and_symmetric() {
 }
 
 #[test]
+fn a_keyframe_with_the_callers_graph_starts_new_tracks() {
+    let pool = random_descriptors(&mut SplitMix64::new(9), 200);
+    let covisible_of_the_fourth = |graph: bool| {
+        let mut d = LoopDetector::new(vocabulary(), LoopDetectorParams::covisibility()).unwrap();
+        for i in 0..4usize {
+            let mut k = pooled(&pool, i as u64, i);
+            if graph && i == 2 {
+                k.covisible = Some(vec![1]);
+            }
+            d.insert(k).unwrap();
+        }
+        d.covisible(3).unwrap()
+    };
+    // Derived throughout: keyframe 3 shares 30 tracks with 2, 20 with 1 (continued through
+    // 2) and 10 with 0.
+    assert_eq!(covisible_of_the_fourth(false), vec![2, 1]);
+    // Keyframe 2 came with its graph, so it was not matched and its features started new
+    // tracks: keyframe 3 continues those 30, and shares none with 1 or 0.
+    assert_eq!(covisible_of_the_fourth(true), vec![2]);
+}
+
+#[test]
 fn removal_keeps_lookups_right_through_compaction() {
     let mut d = LoopDetector::new(vocabulary(), LoopDetectorParams::default()).unwrap();
     for i in 0..100u64 {

@@ -12,6 +12,9 @@
 //! for as long as it is seen, as ORB-SLAM's map points would, and those keyframes are never
 //! loop candidates of each other.
 //!
+//! A keyframe inserted with the caller's covisible keyframes is not matched: its features all
+//! start new tracks, which keyframes inserted after it without a graph may continue.
+//!
 //! Only tracks seen by two keyframes or more are stored (with their observers, by entry); a
 //! track of one keyframe is known by that keyframe alone.
 
