@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::bow::FeatureVector;
 use crate::error::{Error, Result};
 use crate::features::Descriptor;
+use crate::vocabulary::distance::{with_kernel, Kernel};
 
 /// Parameters of the guided matching (module docs give each default's source).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -77,7 +78,37 @@ pub(crate) struct MatchSide<'a> {
 /// The guided matches (query index, matched index), sorted by query index (module docs).
 /// Indices in the feature vectors must be below the descriptor counts (the detector checks
 /// it on insertion and on load).
+///
+/// The pairing loop runs compiled with the CPU's POPCNT instruction where it has one (the
+/// vocabulary's run-time dispatch, [`Kernel`]): the x86-64 baseline lacks it, and each
+/// Hamming distance is then a bit-twiddling sequence several times slower. The matches do not
+/// depend on it.
 pub(crate) fn search_by_bow(
+    query: &MatchSide<'_>,
+    other: &MatchSide<'_>,
+    params: &MatchingParams,
+) -> Vec<(u32, u32)> {
+    search_by_bow_with(Kernel::detect(), query, other, params)
+}
+
+/// [`search_by_bow`] with the given kernel's target features.
+fn search_by_bow_with(
+    kernel: Kernel,
+    query: &MatchSide<'_>,
+    other: &MatchSide<'_>,
+    params: &MatchingParams,
+) -> Vec<(u32, u32)> {
+    let mut matches = with_kernel!(kernel, |K| pair_under_common_nodes(query, other, params));
+    if params.check_orientation && !matches.is_empty() {
+        keep_dominant_rotations(&mut matches, query, other, params.orientation_bins);
+    }
+    matches.sort_unstable();
+    matches
+}
+
+/// The ratio-tested, one-to-one pairs under the common nodes, in walking order (module docs).
+#[inline(always)]
+fn pair_under_common_nodes(
     query: &MatchSide<'_>,
     other: &MatchSide<'_>,
     params: &MatchingParams,
@@ -120,22 +151,29 @@ pub(crate) fn search_by_bow(
             }
         }
     }
-    if params.check_orientation && !matches.is_empty() {
-        let bins = params.orientation_bins as usize;
-        let width = 360.0 / bins as f32;
-        let bin_of = |&(qi, oj): &(u32, u32)| -> usize {
-            let rot = (query.angles[qi as usize] - other.angles[oj as usize]).rem_euclid(360.0);
-            ((rot / width).round() as usize) % bins
-        };
-        let mut histogram = vec![0usize; bins];
-        for m in &matches {
-            histogram[bin_of(m)] += 1;
-        }
-        let keep = three_maxima(&histogram);
-        matches.retain(|m| keep.contains(&Some(bin_of(m))));
-    }
-    matches.sort_unstable();
     matches
+}
+
+/// ORB-SLAM's rotation consistency check (module docs): keeps the matches of the three
+/// dominant bins of angle differences.
+fn keep_dominant_rotations(
+    matches: &mut Vec<(u32, u32)>,
+    query: &MatchSide<'_>,
+    other: &MatchSide<'_>,
+    orientation_bins: u32,
+) {
+    let bins = orientation_bins as usize;
+    let width = 360.0 / bins as f32;
+    let bin_of = |&(qi, oj): &(u32, u32)| -> usize {
+        let rot = (query.angles[qi as usize] - other.angles[oj as usize]).rem_euclid(360.0);
+        ((rot / width).round() as usize) % bins
+    };
+    let mut histogram = vec![0usize; bins];
+    for m in matches.iter() {
+        histogram[bin_of(m)] += 1;
+    }
+    let keep = three_maxima(&histogram);
+    matches.retain(|m| keep.contains(&Some(bin_of(m))));
 }
 
 /// The three fullest bins (ORB-SLAM's `ComputeThreeMaxima`): the second and third are
@@ -259,6 +297,65 @@ mod tests {
         let filtered = run(true);
         assert_eq!(filtered.len(), 20);
         assert!(!filtered.contains(&(20, 20)));
+    }
+
+    #[test]
+    fn every_kernel_gives_the_same_matches() {
+        // 600 random features on each side under the same 40 nodes, the other side's a noisy
+        // copy of the query's half the time: near ties, ratio rejections and taken features.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        let n = 600u32;
+        let q: Vec<Descriptor> = (0..n)
+            .map(|_| Descriptor(std::array::from_fn(|_| next() as u8)))
+            .collect();
+        let o: Vec<Descriptor> = q
+            .iter()
+            .map(|d| {
+                if next() % 2 == 0 {
+                    flip(d, (next() % 40) as usize)
+                } else {
+                    Descriptor(std::array::from_fn(|_| next() as u8))
+                }
+            })
+            .collect();
+        let qf = FeatureVector::from_pairs((0..n).map(|i| ((next() % 40) as u32, i)).collect());
+        let of = qf.clone();
+        // A consistent rotation of 30° ± 3° (the copies' matches survive the orientation
+        // check; the others' spread over every bin).
+        let qa: Vec<f32> = (0..n).map(|_| (next() % 360) as f32).collect();
+        let oa: Vec<f32> = qa
+            .iter()
+            .map(|a| (a + 330.0 + (next() % 7) as f32) % 360.0)
+            .collect();
+        let (qs, os) = (
+            MatchSide {
+                features: &qf,
+                descriptors: &q,
+                angles: &qa,
+            },
+            MatchSide {
+                features: &of,
+                descriptors: &o,
+                angles: &oa,
+            },
+        );
+        let params = MatchingParams::default();
+        let reference = search_by_bow_with(Kernel::Portable, &qs, &os, &params);
+        assert!(reference.len() > 20, "{} matches", reference.len());
+        for kernel in Kernel::available() {
+            assert_eq!(
+                search_by_bow_with(kernel, &qs, &os, &params),
+                reference,
+                "{kernel:?}"
+            );
+        }
     }
 
     #[test]
