@@ -106,7 +106,8 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             patched(&[(20, &0u32.to_le_bytes())]),
             "word count 0",
         ),
-        ("next-id-max.tvdb", patched(&[(24, &max)]), "next id"),
+        // A full database (every id below 2³² − 1 used) loads.
+        ("ok-next-id-max.tvdb", patched(&[(24, &max)]), ""),
         (
             "huge-entry-count.tvdb",
             patched(&[

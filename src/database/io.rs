@@ -11,7 +11,7 @@
 //!     14     2  reserved         0
 //!     16     4  di levels        u32 (0 without direct index)
 //!     20     4  word count       u32 ≥ 1
-//!     24     4  next id          u32: the id the next added entry gets
+//!     24     4  next id          u32: the id the next added entry gets (2³² − 1: full)
 //!     28     4  entry count      u32
 //!     32     8  vocabulary fingerprint  u64, given by the caller on save, checked on load
 //!     40     8  payload length   u64 = file length − 56
@@ -330,10 +330,8 @@ impl Header {
         if word_count == 0 {
             return Err(fail(20, "word count 0".into()));
         }
+        // 2³² − 1 is a full database's (every id below it used): it loads, and refuses to add.
         let next_id = u32_at(24);
-        if next_id == u32::MAX {
-            return Err(fail(24, "next id 2^32 - 1 is out of range".into()));
-        }
         let entry_count = u32_at(28);
         if entry_count > next_id {
             return Err(fail(

@@ -484,7 +484,6 @@ fn hostile_fields_behind_a_valid_checksum_are_typed_errors() {
         (20, &0u32.to_le_bytes(), "word count"),
         (20, &7u32.to_le_bytes(), "word id ≥ word count"),
         (24, &0u32.to_le_bytes(), "next id"),
-        (24, &u32::MAX.to_le_bytes(), "next id max"),
         (28, &u32::MAX.to_le_bytes(), "huge entry count"),
         (28, &0u32.to_le_bytes(), "trailing bytes"),
         (48, &5u32.to_le_bytes(), "id ≥ next id"),
@@ -506,6 +505,19 @@ fn hostile_fields_behind_a_valid_checksum_are_typed_errors() {
         let r = Database::from_bytes(&b, None);
         assert!(matches!(r, Err(Error::Format { .. })), "{what}: {r:?}");
     }
+    // A full database (every id below 2³² − 1 used) loads, and refuses to add.
+    let mut b = good.clone();
+    b[24..28].copy_from_slice(&u32::MAX.to_le_bytes());
+    fix_checksum(&mut b);
+    let mut full = Database::from_bytes(&b, None).unwrap();
+    assert_eq!((full.next_id(), full.len()), (u32::MAX, 1));
+    let err = full
+        .add(
+            BowVector::from_sorted(vec![(3, 1.0)]).unwrap(),
+            Some(FeatureVector::from_pairs(vec![(2, 0)])),
+        )
+        .unwrap_err();
+    assert!(err.to_string().contains("entry ids have been used"), "{err}");
     // A huge entry count that the ids allow: refused by the room check before allocating.
     let mut b = good.clone();
     b[24..28].copy_from_slice(&(u32::MAX - 1).to_le_bytes());
