@@ -517,7 +517,10 @@ fn hostile_fields_behind_a_valid_checksum_are_typed_errors() {
             Some(FeatureVector::from_pairs(vec![(2, 0)])),
         )
         .unwrap_err();
-    assert!(err.to_string().contains("entry ids have been used"), "{err}");
+    assert!(
+        err.to_string().contains("entry ids have been used"),
+        "{err}"
+    );
     // A huge entry count that the ids allow: refused by the room check before allocating.
     let mut b = good.clone();
     b[24..28].copy_from_slice(&(u32::MAX - 1).to_le_bytes());
