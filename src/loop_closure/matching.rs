@@ -303,14 +303,8 @@ mod tests {
     fn every_kernel_gives_the_same_matches() {
         // 600 random features on each side under the same 40 nodes, the other side's a noisy
         // copy of the query's half the time: near ties, ratio rejections and taken features.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
+        let mut rng = crate::vocabulary::rng::SplitMix64::new(5);
+        let mut next = || rng.next_u64();
         let n = 600u32;
         let q: Vec<Descriptor> = (0..n)
             .map(|_| Descriptor(std::array::from_fn(|_| next() as u8)))
@@ -327,7 +321,7 @@ mod tests {
             .collect();
         let qf = FeatureVector::from_pairs((0..n).map(|i| ((next() % 40) as u32, i)).collect());
         let of = qf.clone();
-        // A consistent rotation of 30° ± 3° (the copies' matches survive the orientation
+        // A consistent rotation of 24°–30° (the copies' matches survive the orientation
         // check; the others' spread over every bin).
         let qa: Vec<f32> = (0..n).map(|_| (next() % 360) as f32).collect();
         let oa: Vec<f32> = qa
