@@ -60,9 +60,10 @@ pub struct CovisibilityParams {
     /// connected (ORB-SLAM's `KeyFrame::UpdateConnections`: 15).
     pub min_covisibility_weight: u32,
     /// Derived covisibility: a new keyframe's features continue the tracks of this many
-    /// previous keyframes (nearest first; none for a keyframe given with the caller's graph). ORB-SLAM tracks against the last frame and its
-    /// local map (the keyframes sharing points with the frame and their 10 best covisible
-    /// keyframes, `Tracking::UpdateLocalKeyFrames`); no source gives a count for a map-less
+    /// previous keyframes (nearest first; none for a keyframe given with the caller's
+    /// graph). ORB-SLAM tracks against the last frame and its local map (the keyframes
+    /// sharing points with the frame and their 10 best covisible keyframes,
+    /// `Tracking::UpdateLocalKeyFrames`); no source gives a count for a map-less
     /// derivation, so 10 is ours, measured on the 100 real drive frames (2 → 5 loops reported
     /// on a drive that never comes back, 5 → 3, 10 → 0; tests/loop_closure_real.rs).
     pub track_keyframes: usize,

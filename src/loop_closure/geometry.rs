@@ -27,9 +27,10 @@ use super::linalg::{self, Mat3};
 pub type Point = [f64; 2];
 
 /// The normalising similarity of a point set (Hartley): centroid to the origin, mean
-/// distance √2. None for fewer than one point or coincident points.
+/// distance √2. None for fewer than one point, coincident points, or an index beyond
+/// `points` (the solvers normalise both sides, so this checks their indices against each).
 fn normalising_transform(points: &[Point], indices: &[usize]) -> Option<Mat3> {
-    if indices.is_empty() {
+    if indices.is_empty() || indices.iter().any(|&i| i >= points.len()) {
         return None;
     }
     let n = indices.len() as f64;
@@ -83,9 +84,6 @@ pub fn fundamental_eight_point(p1: &[Point], p2: &[Point], indices: &[usize]) ->
     if indices.len() < 8 {
         return None;
     }
-    if indices.iter().any(|&i| i >= p1.len() || i >= p2.len()) {
-        return None;
-    }
     let t1 = normalising_transform(p1, indices)?;
     let t2 = normalising_transform(p2, indices)?;
     let row = |i: usize| -> [f64; 9] {
@@ -136,9 +134,6 @@ pub fn fundamental_eight_point(p1: &[Point], p2: &[Point], indices: &[usize]) ->
 /// either slice.
 pub fn homography_dlt(p1: &[Point], p2: &[Point], indices: &[usize]) -> Option<Mat3> {
     if indices.len() < 4 {
-        return None;
-    }
-    if indices.iter().any(|&i| i >= p1.len() || i >= p2.len()) {
         return None;
     }
     let t1 = normalising_transform(p1, indices)?;
