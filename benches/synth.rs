@@ -12,7 +12,9 @@ fn frames(c: &mut Criterion) {
     let world = World::generate(&WorldParams::demo(1)).expect("world");
     let thermal = world.thermal(&[TimeOfDay::Afternoon]).expect("thermal");
     let trav = world.traversal(TimeOfDay::Afternoon, 0);
-    let scene = world.scene(&thermal, &trav).expect("scene");
+    let scene = world
+        .scene(&thermal, TimeOfDay::Afternoon, &trav)
+        .expect("scene");
     let sensor = world.sensor(&trav);
     let n = trav.frames.len();
     let mut i = 0usize;

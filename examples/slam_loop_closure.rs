@@ -146,7 +146,7 @@ pub fn synthetic_route(
     let mut clock = 0.0;
     for index in 0..2 {
         let traversal = world.traversal(time, index);
-        let scene = world.scene(&thermal, &traversal)?;
+        let scene = world.scene(&thermal, time, &traversal)?;
         let sensor = world.sensor(&traversal);
         let t0 = traversal.frames.first().map_or(0.0, |f| f.t);
         let rendered: Vec<Features> = (0..traversal.frames.len())

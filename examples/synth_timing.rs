@@ -52,7 +52,7 @@ fn main() -> thermal_vpr::Result<()> {
     let thermal = stage("thermal (3 times)", || world.thermal(&times))?;
     for (k, &t) in times.iter().enumerate() {
         let trav = world.traversal(t, k as u32);
-        let scene = world.scene(&thermal, &trav)?;
+        let scene = world.scene(&thermal, t, &trav)?;
         let sensor = world.sensor(&trav);
         let n = frames.min(trav.frames.len());
         let step = trav.frames.len() / n.max(1);

@@ -137,7 +137,7 @@ fn writes_the_sthereo_layout() {
         );
     }
     // Bad inputs are errors, not panics.
-    assert!(write_sthereo(&world, dir.path(), &[], "synth", &|_| {}).is_err());
+    assert!(write_sthereo(&world, dir.path(), &[] as &[TimeOfDay], "synth", &|_| {}).is_err());
     assert!(write_sthereo(&world, dir.path(), &times, "a/b", &|_| {}).is_err());
     let clash = [TimeOfDay::Morning, TimeOfDay::Morning];
     assert!(write_sthereo(&world, dir.path(), &clash, "s", &|_| {}).is_err());
@@ -149,7 +149,7 @@ fn energy_balance_orders_asphalt_air_sky_and_vegetation_by_day_and_night() {
     let world = World::generate(&p).unwrap();
     let times = [TimeOfDay::Morning, TimeOfDay::Afternoon, TimeOfDay::Evening];
     let thermal = world.thermal(&times).unwrap();
-    let w = &p.weather;
+    let air = |t: TimeOfDay| thermal.snapshot(&t.into()).unwrap().air;
     // The road centre of the route's first leg, halfway along.
     let pts = world.town.route_polyline();
     let (a, b) = (pts[0], pts[1]);
@@ -157,8 +157,9 @@ fn energy_balance_orders_asphalt_air_sky_and_vegetation_by_day_and_night() {
     let (t15, psi) = world
         .ground_temperature(&thermal, TimeOfDay::Afternoon, x, y, Family::Asphalt, 0.5)
         .unwrap();
-    let air15 = w.air_k(15.0) as f32;
-    let sky15 = w.sky_temperature_k(15.0) as f32;
+    let air15 = air(TimeOfDay::Afternoon).air_k as f32;
+    let sky15 =
+        (air(TimeOfDay::Afternoon).downwelling_longwave() / 5.670_374_419e-8).powf(0.25) as f32;
     assert!(psi > 0.3, "road sky view {psi}");
     assert!(
         t15 > air15 && air15 > sky15,
@@ -191,14 +192,14 @@ fn energy_balance_orders_asphalt_air_sky_and_vegetation_by_day_and_night() {
             / canopies.len() as f32
     };
     let (leaf15, leaf20) = (mean(TimeOfDay::Afternoon), mean(TimeOfDay::Evening));
-    let air20 = w.air_k(20.0) as f32;
+    let air20 = air(TimeOfDay::Evening).air_k as f32;
     assert!((leaf15 - air15).abs() < 5.0, "leaves {leaf15} air {air15}");
     assert!(leaf20 < air20 - 0.5, "leaves {leaf20} air {air20}");
     // The asphalt–leaf difference shrinks from day to night where the sun has loaded the
     // road: over the route's road-centre points in direct sun at 15:00 (the first leg's
     // midpoint above may lie in a building's or a tree's shadow, where the road stays within a
     // few kelvin of the air all day and there is little difference to lose).
-    let sun15 = sun_at(&world.params.site, 15.0);
+    let sun15 = sun_at(&world.params.site, world.params.climate.day0_of_year, 15.0);
     let (mut d15, mut d20, mut n) = (0.0f32, 0.0f32, 0usize);
     for w in pts.windows(2) {
         for k in 1..10 {
@@ -240,7 +241,8 @@ fn energy_balance_orders_asphalt_air_sky_and_vegetation_by_day_and_night() {
 fn shadows_move_between_morning_and_afternoon() {
     let world = World::generate(&tiny(4)).unwrap();
     let site = &world.params.site;
-    let (m, a) = (sun_at(site, 9.0), sun_at(site, 15.0));
+    let doy = world.params.climate.day0_of_year;
+    let (m, a) = (sun_at(site, doy, 9.0), sun_at(site, doy, 15.0));
     let (mut only_m, mut only_a, mut n) = (0, 0, 0);
     let pts = world.town.route_polyline();
     for w in pts.windows(2) {
@@ -281,8 +283,8 @@ fn evening_frames_are_lower_and_narrower_than_afternoon_at_the_same_place() {
     let te = world.traversal(TimeOfDay::Evening, 0);
     assert_eq!(ta.frames, te.frames);
     let (sa, se) = (
-        world.scene(&thermal, &ta).unwrap(),
-        world.scene(&thermal, &te).unwrap(),
+        world.scene(&thermal, TimeOfDay::Afternoon, &ta).unwrap(),
+        world.scene(&thermal, TimeOfDay::Evening, &te).unwrap(),
     );
     let (na, ne) = (world.sensor(&ta), world.sensor(&te));
     let c = &world.params.camera;
@@ -324,15 +326,15 @@ fn invalid_parameters_are_errors() {
     p.camera.fx = -1.0;
     assert!(World::generate(&p).is_err());
     let world = World::generate(&tiny(1)).unwrap();
-    assert!(world.thermal(&[]).is_err());
+    assert!(world.thermal(&[] as &[TimeOfDay]).is_err());
     let thermal = world.thermal(&[TimeOfDay::Morning]).unwrap();
     let t = world.traversal(TimeOfDay::Evening, 0);
     assert!(
-        world.scene(&thermal, &t).is_err(),
+        world.scene(&thermal, TimeOfDay::Evening, &t).is_err(),
         "no snapshot for the evening"
     );
     let tm = world.traversal(TimeOfDay::Morning, 0);
-    let s = world.scene(&thermal, &tm).unwrap();
+    let s = world.scene(&thermal, TimeOfDay::Morning, &tm).unwrap();
     let sensor = world.sensor(&tm);
     assert!(world
         .render_frame(&thermal, &s, &sensor, &tm, tm.frames.len())

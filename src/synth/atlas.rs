@@ -14,22 +14,30 @@
 //! Per texel: the sky view factor ψ from 16 cosine-weighted, stratified rays (the fraction of
 //! the cosine-weighted hemisphere that reaches the sky, canopies counting by their
 //! transmission); the unshadowed fraction towards the sun every 20 minutes of daylight and at
-//! each requested time, interpolated linearly in between; from those the incident shortwave
-//! on the 5-minute day grid ([`incident_shortwave`]); and the temperatures by the periodic
-//! convolution of [`ChannelResponse::temperature`]. Leaves take the beam with the projection
-//! G = 0.5 of a spherical leaf-angle distribution instead of the spheroid's cos θ.
+//! each drive's time, interpolated linearly in between; from those the beam geometry
+//! b[k] = cos θ × unshadowed fraction on the 5-minute day grid, shared by every drive (the sun
+//! follows one path); and for each drive the temperatures of [`ChannelResponse::temperature`]
+//! and, where water may be on the surface, [`surface_water::solve`]. Leaves take the beam with
+//! the projection G = 0.5 of a spherical leaf-angle distribution instead of the spheroid's
+//! cos θ.
 
 use rayon::prelude::*;
 
+use super::atmosphere::AirState;
+use super::conditions::{History, SurfaceState};
 use super::floor::floor_f64;
 use super::ground::ground_sample;
-use super::materials::{Channel, Exposure, Family, MaterialId};
+use super::materials::{Channel, Family, MaterialId};
+use super::moisture::{dew_point, wet_bulb};
 use super::raycast::Accel;
 use super::rng::{hash32, unit32};
 use super::scene::{polyline_distance, Shape, Surface, Town};
+use super::sun::SunState;
+use super::surface_water::{self, StepKernel, StepWeather, STEP_SAMPLES, WINDOW_STEPS};
 use super::thermal::{
-    channel_responses, incident_shortwave, ChannelIndex, ChannelResponse, DayGrid, SAMPLES_PER_DAY,
+    channel_kernels, drive_responses, ChannelIndex, ChannelKernel, ChannelResponse, DayGrid,
 };
+use super::weather::KELVIN;
 
 /// One face of a box for the atlas: its corner, the unit directions of its two edges, its
 /// outward normal and the lengths of the two edges.
@@ -222,6 +230,23 @@ impl TexelGrid {
         family: Family,
         mix: f32,
     ) -> Option<(f32, f32)> {
+        self.lookup_wet(temps, psi, None, fi, fj, family, mix)
+            .map(|(t, p, _)| (t, p))
+    }
+
+    /// [`TexelGrid::lookup`] with the water on the surface (kg/m², 0 without `water`).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn lookup_wet(
+        &self,
+        temps: &[f32],
+        psi: &[f32],
+        water: Option<&[f32]>,
+        fi: f64,
+        fj: f64,
+        family: Family,
+        mix: f32,
+    ) -> Option<(f32, f32, f32)> {
         let slot = self.slots[family as usize];
         if slot == 255 {
             return None;
@@ -244,22 +269,34 @@ impl TexelGrid {
             (j0, (j0 + 1).min(nv - 1), f)
         };
         let n_ch = self.n_ch as usize;
-        let t = |i: i64, j: i64| -> (f32, f32) {
+        let t = |i: i64, j: i64| -> (f32, f32, f32) {
             let texel = (j * nu + i) as usize;
             let base = self.temp0 as usize + texel * n_ch + slot as usize;
-            let ta = temps[base];
-            let tv = if two {
-                ta + (temps[base + 1] - ta) * mix
-            } else {
-                ta
+            let pick = |v: &[f32]| {
+                let a = v[base];
+                if two {
+                    a + (v[base + 1] - a) * mix
+                } else {
+                    a
+                }
             };
-            (tv, psi[self.texel0 as usize + texel])
+            (
+                pick(temps),
+                psi[self.texel0 as usize + texel],
+                water.map_or(0.0, pick),
+            )
         };
         let (a, b, c, d) = (t(ia, ja), t(ib, ja), t(ia, jb), t(ib, jb));
         let (fu, fv) = (fu as f32, fv as f32);
-        let top = (a.0 + (b.0 - a.0) * fu, a.1 + (b.1 - a.1) * fu);
-        let bot = (c.0 + (d.0 - c.0) * fu, c.1 + (d.1 - c.1) * fu);
-        Some((top.0 + (bot.0 - top.0) * fv, top.1 + (bot.1 - top.1) * fv))
+        let l = |x: f32, y: f32, z: f32, w: f32| {
+            let top = x + (y - x) * fu;
+            top + (z + (w - z) * fu - top) * fv
+        };
+        Some((
+            l(a.0, b.0, c.0, d.0),
+            l(a.1, b.1, c.1, d.1),
+            l(a.2, b.2, c.2, d.2),
+        ))
     }
 }
 
@@ -608,25 +645,41 @@ impl Atlas {
     }
 }
 
-/// Temperatures of every texel channel at one time of day.
+/// The world's surfaces on one drive: temperatures and water of every texel channel at the
+/// drive's time, and the drive's air and sun.
 #[derive(Clone, Debug)]
 pub struct Snapshot {
-    /// Sample of the day grid.
+    /// The drive.
+    pub drive: super::conditions::Drive,
+    /// Sample of the day grid (the drive's clock time).
     pub sample: usize,
     /// Temperatures (K), laid out as the atlas's temperature slots.
     pub temps: Vec<f32>,
+    /// Water on the surfaces (kg/m²), laid out as `temps`; `None` if dry everywhere.
+    pub water: Option<Vec<f32>>,
+    /// The air at the drive's time.
+    pub air: AirState,
+    /// The sun at the drive's time, with the drive's irradiance.
+    pub sun: SunState,
+    /// The air's wet-bulb temperature, °C.
+    pub wet_bulb_c: f64,
+    /// Hours since the sun set (0 by day), for the dew on dynamic objects.
+    pub hours_since_sunset: f64,
+    /// Every channel's response at the drive's time (index 0), indexed like
+    /// `Atlas::channels`.
+    pub responses: Vec<ChannelResponse>,
 }
 
-/// The computed thermal field: sky view factors and snapshots.
+/// The computed thermal field: sky view factors and one snapshot per drive.
 #[derive(Clone, Debug)]
 pub struct ThermalField {
     /// Sky view factor per texel.
     pub psi: Vec<f32>,
-    /// One snapshot per requested sample.
+    /// One snapshot per drive.
     pub snapshots: Vec<Snapshot>,
-    /// Channel responses, indexed like `Atlas::channels`.
-    pub responses: Vec<ChannelResponse>,
-    /// The sampled day.
+    /// Channel kernels, indexed like `Atlas::channels`.
+    pub kernels: Vec<ChannelKernel>,
+    /// The sun's path and the climate.
     pub day: DayGrid,
 }
 
@@ -663,16 +716,75 @@ fn hemisphere(n: [f64; 3], rot: f64, out: &mut [[f64; 3]; 16]) {
     }
 }
 
-/// Computes sky view factors and the snapshots at `samples` (indices of the day grid).
+/// One drive's inputs to the texel loop.
+struct DrivePlan {
+    sample: usize,
+    responses: Vec<ChannelResponse>,
+    weather: Vec<StepWeather>,
+    /// The step of the coldest air in the window.
+    coldest: usize,
+    /// Water is possible at all (not the dry counterfactual).
+    water: bool,
+    /// The first step with rain, if it rains within the window.
+    first_rain: Option<usize>,
+}
+
+fn plan_drive(grid: &DayGrid, kernels: &[ChannelKernel], history: &History) -> DrivePlan {
+    let sample = super::thermal::sample_index(history.drive.time.hour());
+    let end = History::last_day(sample);
+    let times: Vec<usize> = (0..WINDOW_STEPS)
+        .map(|i| end - (WINDOW_STEPS - 1 - i) * STEP_SAMPLES)
+        .collect();
+    let responses = drive_responses(grid, kernels, history, &times);
+    let weather: Vec<StepWeather> = times
+        .iter()
+        .map(|&w| {
+            let air_c = history.air_k[w] - KELVIN;
+            StepWeather {
+                air_c,
+                vapour_hpa: history.vapour_hpa[w],
+                rain: history.rain_mm_h[w] / 3600.0,
+                rain_c: wet_bulb(air_c, history.vapour_hpa[w]),
+                sky_lw: history.sky_lw[w],
+                dew_c: dew_point(history.vapour_hpa[w]),
+            }
+        })
+        .collect();
+    let coldest = (0..weather.len())
+        .min_by(|&a, &b| weather[a].air_c.total_cmp(&weather[b].air_c))
+        .unwrap_or(0);
+    DrivePlan {
+        sample,
+        responses,
+        first_rain: weather.iter().position(|w| w.rain > 0.0),
+        weather,
+        coldest,
+        water: history.drive.surface != SurfaceState::Dry,
+    }
+}
+
+/// Computes sky view factors and one snapshot per drive of `histories`.
 pub fn compute_field(
     town: &Town,
     atlas: &Atlas,
     accel: &Accel,
     day: &DayGrid,
-    samples: &[usize],
+    histories: &[History],
 ) -> ThermalField {
-    let responses = channel_responses(day, &atlas.channels);
+    let kernels = channel_kernels(day, &atlas.channels);
+    let step_kernels: Vec<StepKernel> = kernels.iter().map(StepKernel::new).collect();
+    let capacities: Vec<f64> = atlas
+        .channels
+        .iter()
+        .map(|c| surface_water::capacity(c.material))
+        .collect();
+    let plans: Vec<DrivePlan> = histories
+        .iter()
+        .map(|h| plan_drive(day, &kernels, h))
+        .collect();
+    let last = WINDOW_STEPS - 1;
     let seed = town.texture_seed;
+    let samples: Vec<usize> = plans.iter().map(|p| p.sample).collect();
     // Knots where the unshadowed fraction is evaluated.
     let mut knots: Vec<usize> = Vec::new();
     if let Some((k0, k1)) = day.daylight {
@@ -683,21 +795,25 @@ pub fn compute_field(
     }
     knots.sort_unstable();
     knots.dedup();
-    let range = day.daylight.unwrap_or((1, 0));
-    let per_grid: Vec<(Vec<f32>, Vec<Vec<f32>>)> = atlas
+    let daylight = day.daylight_range();
+    type GridOut = (Vec<f32>, Vec<Vec<f32>>, Vec<Vec<f32>>);
+    let per_grid: Vec<GridOut> = atlas
         .grids
         .par_iter()
         .map(|g| {
             let n_ch = g.n_ch as usize;
             let mut psi_out = Vec::with_capacity(g.len());
-            let mut temps_out: Vec<Vec<f32>> = samples
+            let mut temps_out: Vec<Vec<f32>> = plans
+                .iter()
+                .map(|_| Vec::with_capacity(g.len() * n_ch))
+                .collect();
+            let mut water_out: Vec<Vec<f32>> = plans
                 .iter()
                 .map(|_| Vec::with_capacity(g.len() * n_ch))
                 .collect();
             let mut dirs = [[0.0; 3]; 16];
             let mut lit = vec![0.0f32; knots.len()];
-            let mut s_full = vec![0.0f32; SAMPLES_PER_DAY];
-            let mut s_diff = vec![0.0f32; SAMPLES_PER_DAY];
+            let mut b = vec![0.0f32; daylight.len()];
             for j in 0..g.nv {
                 for i in 0..g.nu {
                     let (p, n) = g.texel_geometry(i, j);
@@ -727,9 +843,9 @@ pub fn compute_field(
                             0.0
                         };
                     }
-                    // Incident shortwave on the day grid.
+                    // The beam geometry on the day grid.
                     let mut kn = 0usize;
-                    for k in range.0..=range.1.min(SAMPLES_PER_DAY - 1) {
+                    for (bk, k) in b.iter_mut().zip(daylight.clone()) {
                         while kn + 1 < knots.len() && knots[kn + 1] <= k {
                             kn += 1;
                         }
@@ -741,59 +857,140 @@ pub fn compute_field(
                             lit[kn] + (lit[kn + 1] - lit[kn]) * w
                         };
                         let sun = &day.sun[k];
-                        let diffuse =
-                            incident_shortwave(sun, n, 0.0, psi as f64, Exposure::DiffuseOnly)
-                                as f32;
-                        let beam = if g.leafy {
-                            if sun.is_up() {
-                                0.5 * sun.dni as f32 * l
-                            } else {
-                                0.0
-                            }
+                        *bk = if !sun.is_up() {
+                            0.0
+                        } else if g.leafy {
+                            0.5 * l
                         } else {
-                            (incident_shortwave(sun, n, l as f64, psi as f64, Exposure::Full)
-                                as f32
-                                - diffuse)
-                                .max(0.0)
+                            let c = n[0] * sun.direction[0]
+                                + n[1] * sun.direction[1]
+                                + n[2] * sun.direction[2];
+                            c.max(0.0) as f32 * l
                         };
-                        s_full[k] = diffuse + beam;
-                        s_diff[k] = diffuse;
                     }
                     psi_out.push(psi);
-                    for (si, &n_star) in samples.iter().enumerate() {
+                    let exposure = surface_water::rain_exposure(n[2], psi as f64);
+                    for (si, plan) in plans.iter().enumerate() {
                         for &c in &g.channels {
-                            let r = &responses[c as usize];
-                            let s = match r.channel.exposure {
-                                Exposure::Full => &s_full,
-                                Exposure::DiffuseOnly => &s_diff,
-                            };
-                            temps_out[si].push(r.temperature(n_star, psi, s, range));
+                            let r = &plan.responses[c as usize];
+                            let t_end = r.temperature(last, psi, &b);
+                            let mut out = (t_end, 0.0f32);
+                            if plan.water {
+                                let near = |k: usize, t: f32, margin: f64| {
+                                    (t as f64 - KELVIN) < plan.weather[k].dew_c + margin
+                                };
+                                let mut start = plan.first_rain;
+                                if start.is_none()
+                                    && (near(last, t_end, 1.0)
+                                        || near(
+                                            plan.coldest,
+                                            r.temperature(plan.coldest, psi, &b),
+                                            1.0,
+                                        ))
+                                {
+                                    // The first 2-hour step at which the surface comes within
+                                    // 1.5 K of the dew point (the solver starts one earlier).
+                                    start = (0..=last)
+                                        .step_by(4)
+                                        .find(|&k| near(k, r.temperature(k, psi, &b), 1.5));
+                                    if start.is_none() {
+                                        start = Some(last);
+                                    }
+                                }
+                                if let Some(first) = start {
+                                    let texel = surface_water::Texel {
+                                        psi: psi as f64,
+                                        exposure,
+                                        capacity: capacities[c as usize],
+                                    };
+                                    out = surface_water::solve(
+                                        &step_kernels[c as usize],
+                                        &texel,
+                                        first.saturating_sub(4),
+                                        &mut |k| {
+                                            if k == last {
+                                                t_end
+                                            } else {
+                                                r.temperature(k, psi, &b)
+                                            }
+                                        },
+                                        &plan.weather,
+                                        day.t_ref,
+                                    );
+                                }
+                            }
+                            temps_out[si].push(out.0);
+                            water_out[si].push(out.1);
                         }
                     }
                 }
             }
-            (psi_out, temps_out)
+            (psi_out, temps_out, water_out)
         })
         .collect();
     let mut psi = Vec::with_capacity(atlas.n_texels);
-    let mut snaps: Vec<Vec<f32>> = samples
+    let mut snaps: Vec<Vec<f32>> = plans
         .iter()
         .map(|_| Vec::with_capacity(atlas.n_temps))
         .collect();
-    for (p, t) in per_grid {
+    let mut waters: Vec<Vec<f32>> = plans
+        .iter()
+        .map(|_| Vec::with_capacity(atlas.n_temps))
+        .collect();
+    for (p, t, w) in per_grid {
         psi.extend(p);
         for (s, v) in snaps.iter_mut().zip(t) {
             s.extend(v);
         }
+        for (s, v) in waters.iter_mut().zip(w) {
+            s.extend(v);
+        }
     }
+    let snapshots = plans
+        .into_iter()
+        .zip(histories)
+        .zip(snaps.into_iter().zip(waters))
+        .map(|((plan, hist), (temps, water))| {
+            let w = History::last_day(plan.sample);
+            let air = hist.air_state(w);
+            let sun = hist.sun_at(w, &day.sun[plan.sample]);
+            let hours_since_sunset = match day.daylight {
+                Some((_, k1)) if !sun.is_up() => {
+                    let h = super::thermal::sample_hour(plan.sample);
+                    (h - super::thermal::sample_hour(k1)).rem_euclid(24.0)
+                }
+                _ => 0.0,
+            };
+            let water = water.iter().any(|&x| x > 0.0).then_some(water);
+            let responses = plan
+                .responses
+                .into_iter()
+                .map(|mut r| {
+                    r.base_k = vec![r.base_k[last]];
+                    r.per_svf = vec![r.per_svf[last]];
+                    r.diffuse0 = vec![r.diffuse0[last]];
+                    r.diffuse1 = vec![r.diffuse1[last]];
+                    r.beam = vec![std::mem::take(&mut r.beam[last])];
+                    r
+                })
+                .collect();
+            Snapshot {
+                drive: hist.drive,
+                sample: plan.sample,
+                temps,
+                water,
+                air,
+                sun,
+                wet_bulb_c: wet_bulb(air.air_c(), air.vapour_hpa),
+                hours_since_sunset,
+                responses,
+            }
+        })
+        .collect();
     ThermalField {
         psi,
-        snapshots: samples
-            .iter()
-            .zip(snaps)
-            .map(|(&sample, temps)| Snapshot { sample, temps })
-            .collect(),
-        responses,
+        snapshots,
+        kernels,
         day: day.clone(),
     }
 }

@@ -346,6 +346,14 @@ impl Family {
         (ea + (eb - ea) * mix as f64) as f32
     }
 
+    /// Whether the family is hard ground on which water stands in puddles.
+    pub fn impervious(self) -> bool {
+        matches!(
+            self,
+            Family::Asphalt | Family::Paint | Family::Concrete | Family::Pavers | Family::Iron
+        )
+    }
+
     /// Specular share at texture value `mix`.
     pub fn specular(self, mix: f32) -> f32 {
         let (a, b) = self.channels();

@@ -34,11 +34,16 @@
 //! What is modelled and what is not is listed in `src/synth/README.md`.
 
 pub mod atlas;
+pub mod atmosphere;
+pub mod climate;
+pub mod conditions;
 pub mod contact_sheet;
 pub mod facade;
 mod floor;
+pub mod fresnel;
 pub mod ground;
 pub mod materials;
+pub mod moisture;
 pub mod params;
 pub mod pattern;
 pub mod radiance;
@@ -49,11 +54,14 @@ pub mod scene;
 pub mod sensor;
 pub mod sthereo_writer;
 pub mod sun;
+pub mod surface_water;
 pub mod thermal;
 pub mod traversal;
 pub mod weather;
 pub mod world;
 
+pub use climate::{Climate, ClimateName};
+pub use conditions::{Drive, SkyState, SurfaceState};
 pub use params::{CameraParams, TimeOfDay, WorldParams};
 pub use sensor::SensorParams;
 pub use sthereo_writer::{write_sthereo, Progress, SequenceSummary, WriteSummary};

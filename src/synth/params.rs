@@ -1,14 +1,14 @@
-//! Parameters of a synthetic world: seed, route length, site and day, weather, camera,
-//! sensor, driving; and the times of day of the traversals.
+//! Parameters of a synthetic world: seed, route length, site, climate, camera, sensor,
+//! driving; and the times of day of the traversals.
 
 use std::fmt;
 use std::str::FromStr;
 
 use crate::error::{Error, Result};
 
+use super::climate::Climate;
 use super::sensor::SensorParams;
 use super::sun::Site;
-use super::weather::Weather;
 
 /// The thermal camera: STheReO's left 14-bit thermal camera by default
 /// (`sthereo_thermal_14bit_left.yaml`: 640×512, fx 429.433, fy 429.531, cx 311.119,
@@ -171,10 +171,11 @@ pub struct WorldParams {
     pub seed: u64,
     /// Minimum route length, m (default 1500).
     pub length_m: f64,
-    /// Site and day.
+    /// Site.
     pub site: Site,
-    /// Weather of the day.
-    pub weather: Weather,
+    /// Climate: the date of day 0, the normals of its days and how the days vary.
+    #[serde(default)]
+    pub climate: Climate,
     /// Camera.
     pub camera: CameraParams,
     /// Sensor.
@@ -191,7 +192,7 @@ impl Default for WorldParams {
             seed: 1,
             length_m: 1500.0,
             site: Site::default(),
-            weather: Weather::default(),
+            climate: Climate::default(),
             camera: CameraParams::default(),
             sensor: SensorParams::default(),
             frame_rate_hz: 10.0,
@@ -256,22 +257,12 @@ impl WorldParams {
                 format!("{} is not in 1..=30", self.speed_m_s),
             ));
         }
-        let w = &self.weather;
-        if !(w.relative_humidity > 0.0 && w.relative_humidity <= 1.0)
-            || !(w.wind_m_s >= 0.0 && w.wind_m_s < 40.0)
-            || !(w.air_mean_c > -40.0 && w.air_mean_c < 50.0)
-            || !(w.air_amplitude_k >= 0.0 && w.air_amplitude_k < 25.0)
-        {
-            return Err(Error::param(
-                "weather",
-                "a value is out of its physical range",
-            ));
-        }
+        self.climate.validate()?;
         let s = &self.site;
-        if !(s.latitude_deg.abs() <= 66.0) || !(1..=366).contains(&s.day_of_year) {
+        if !(s.latitude_deg.abs() <= 66.0) || !s.longitude_deg.is_finite() {
             return Err(Error::param(
                 "site",
-                "latitude must be within ±66° and the day in 1..=366",
+                "latitude must be within ±66° and the longitude finite",
             ));
         }
         Ok(())

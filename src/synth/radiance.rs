@@ -4,8 +4,9 @@
 //! - Band radiance B(T) = ∫ 2hc²/λ⁵ / (exp(hc/(λkT)) − 1) dλ over 7.5–13.5 µm (the band of a
 //!   FLIR A65-class microbolometer), W m⁻² sr⁻¹, integrated with Simpson's rule (240 panels)
 //!   into a table from 180 K to 400 K in 0.05 K steps.
-//! - The sky: in-band emissivity from [`Weather::sky_band_emissivity_zenith`] with the
-//!   slant-path law, radiance ε(θ)·B(T_air).
+//! - The sky ([`super::atmosphere`]): clear-sky in-band emissivity with the slant-path law,
+//!   radiance ε(θ)·B(T_air), plus a cloud base seen through the clear path and fog in front of
+//!   both.
 //! - A surface seen by the camera: L = ε·B(T) + (1 − ε)·L_refl, with the reflected part split
 //!   into a specular share s (glass, metal, car paint) taken along the mirror direction and a
 //!   diffuse share 1 − s taken as ψ·L_sky,hemi + (1 − ψ)·B(T_air) (the sky through the sky view
@@ -14,12 +15,15 @@
 //!   e, estimated from ψ: sin e = 1 − 2ψ for a vertical surface (ψ = (1 − sin e)/2 for an
 //!   infinitely long canyon edge), sin e = √(1 − ψ) for a horizontal one (ψ = cos² e), mixed by
 //!   |n_z|; else the surroundings at air temperature.
-//! - The atmosphere between surface and camera: transmittance τ = exp(−βD), β = 1.5·10⁻⁴ m⁻¹
-//!   (humid air in the 8–13 µm window), path radiance (1 − τ)·B(T_air).
+//! - The atmosphere between surface and camera: transmittance τ = exp(−βD), β the window's
+//!   vapour extinction ([`super::atmosphere::window_extinction`], 1.5·10⁻⁴ m⁻¹ at 11 hPa,
+//!   7.7·10⁻⁴ m⁻¹ at 25 hPa) plus fog's, path radiance (1 − τ)·B(T_air).
+//! - Still water (puddles): Fresnel reflectance along the mirror direction
+//!   ([`super::fresnel`]), emission (1 − R)·B(T).
 //! - Counts are linear in radiance: counts = O + G·L, with G set so that one kelvin at 300 K is
 //!   `counts_per_kelvin` counts and O so that a blackbody at 20 °C reads `counts_at_20c`.
 
-use super::weather::Weather;
+use super::atmosphere::{window_extinction, AirState, FOG_DEPTH_M};
 
 /// Planck's constant × c², and hc/k, in SI units.
 const C1: f64 = 2.0 * 6.626_070_15e-34 * 299_792_458.0 * 299_792_458.0;
@@ -83,27 +87,54 @@ impl BandTable {
     }
 }
 
-/// The in-band sky and surroundings at one time of day.
+/// The in-band sky, the surroundings and the air path at one moment.
 #[derive(Clone, Copy, Debug)]
 pub struct Sky {
     /// B(T_air).
     pub air: f32,
-    /// In-band emissivity of the sky at zenith.
+    /// In-band emissivity of the clear sky at zenith.
     pub eps0: f32,
+    /// A cloud layer: (emissivity at zenith, B(T_base)).
+    pub cloud: Option<(f32, f32)>,
+    /// Fog: its in-band absorption coefficient (m⁻¹) and layer depth (m).
+    pub fog: Option<(f32, f32)>,
+    /// Extinction of the air path by water vapour, m⁻¹.
+    pub vapour_extinction: f32,
     /// Cosine-weighted hemispherical mean sky radiance.
     pub hemi: f32,
 }
 
 impl Sky {
-    /// The sky of `weather` at local hour `hour`.
-    pub fn new(table: &BandTable, weather: &Weather, hour: f64) -> Self {
-        let air = table.radiance(weather.air_k(hour) as f32);
-        let eps0 = weather.sky_band_emissivity_zenith(hour);
-        Self {
-            air,
-            eps0: eps0 as f32,
-            hemi: (super::weather::hemispherical_mean(eps0) as f32) * air,
-        }
+    /// The sky of the air state `air` (see [`super::atmosphere`]).
+    pub fn new(table: &BandTable, air: &AirState) -> Self {
+        let b_air = table.radiance(air.air_k as f32);
+        let cloud = air.cloud.map(|c| {
+            (
+                c.emissivity as f32,
+                table.radiance(c.base_temperature(air.air_k) as f32),
+            )
+        });
+        let fog = air
+            .fog
+            .map(|f| (f.band_extinction() as f32, FOG_DEPTH_M as f32));
+        let mut sky = Self {
+            air: b_air,
+            eps0: air.window_zenith_emissivity() as f32,
+            cloud,
+            fog,
+            vapour_extinction: window_extinction(air.vapour_hpa) as f32,
+            hemi: 0.0,
+        };
+        let n = 200;
+        sky.hemi = (0..n)
+            .map(|i| {
+                let mu = (i as f32 + 0.5) / n as f32;
+                sky.radiance(mu) * mu
+            })
+            .sum::<f32>()
+            * 2.0
+            / n as f32;
+        sky
     }
 
     /// Sky radiance in a direction with vertical component `dz` (unit vector).
@@ -112,8 +143,25 @@ impl Sky {
         if dz <= 1e-3 {
             return self.air;
         }
-        let eps = 1.0 - (1.0 - self.eps0).powf(1.0 / dz);
-        eps * self.air
+        let inv = 1.0 / dz;
+        let eps = 1.0 - (1.0 - self.eps0).powf(inv);
+        let mut l = eps * self.air;
+        if let Some((ec, bc)) = self.cloud {
+            let ecs = 1.0 - (1.0 - ec).powf(inv);
+            l += (1.0 - eps) * ecs * bc;
+        }
+        if let Some((beta, depth)) = self.fog {
+            let t = (-beta * depth * inv).exp();
+            l = (1.0 - t) * self.air + t * l;
+        }
+        l
+    }
+
+    /// Transmittance of the air (vapour and fog) over `dist` metres.
+    #[inline]
+    pub fn transmittance(&self, dist: f32) -> f32 {
+        let beta = self.vapour_extinction + self.fog.map_or(0.0, |f| f.0);
+        (-beta * dist).exp()
     }
 
     /// Diffusely reflected radiance for sky view factor `psi`.
@@ -150,22 +198,31 @@ impl Sky {
         n: [f32; 3],
     ) -> f32 {
         let refl = if spec > 0.0 {
-            let d = view[0] * n[0] + view[1] * n[1] + view[2] * n[2];
-            let r = [
-                view[0] - 2.0 * d * n[0],
-                view[1] - 2.0 * d * n[1],
-                view[2] - 2.0 * d * n[2],
-            ];
-            spec * self.mirror(r, n, psi) + (1.0 - spec) * self.diffuse(psi)
+            spec * self.mirror(reflect(view, n), n, psi) + (1.0 - spec) * self.diffuse(psi)
         } else {
             self.diffuse(psi)
         };
         eps * b_t + (1.0 - eps) * refl
     }
+
+    /// Radiance leaving still water of temperature `b_t` (B(T)) with Fresnel reflectance
+    /// `r` along the mirror direction, seen along `view` over a surface of normal `n`.
+    #[inline]
+    pub fn water(&self, b_t: f32, r: f32, psi: f32, view: [f32; 3], n: [f32; 3]) -> f32 {
+        (1.0 - r) * b_t + r * self.mirror(reflect(view, n), n, psi)
+    }
 }
 
-/// Atmospheric extinction in the camera band, m⁻¹.
-pub const EXTINCTION: f32 = 1.5e-4;
+/// The mirror direction of `view` about the normal `n`.
+#[inline]
+pub fn reflect(view: [f32; 3], n: [f32; 3]) -> [f32; 3] {
+    let d = view[0] * n[0] + view[1] * n[1] + view[2] * n[2];
+    [
+        view[0] - 2.0 * d * n[0],
+        view[1] - 2.0 * d * n[1],
+        view[2] - 2.0 * d * n[2],
+    ]
+}
 
 /// The linear radiance-to-counts calibration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,11 +279,36 @@ mod tests {
         let slope = r.counts(band_radiance_exact(300.5)) - r.counts(band_radiance_exact(299.5));
         assert!((slope - 40.0).abs() < 0.1, "{slope}");
         // The clear sky at zenith reads far below the ground.
-        let w = Weather::default();
         let table = BandTable::new();
-        let sky = Sky::new(&table, &w, 20.0);
+        let air = AirState {
+            air_k: 290.0,
+            vapour_hpa: 11.0,
+            cloud: None,
+            fog: None,
+        };
+        let sky = Sky::new(&table, &air);
         let zen = r.counts(sky.radiance(1.0) as f64);
         assert!(zen < 2000.0, "{zen}");
         assert!(sky.radiance(0.01) > sky.radiance(0.5));
+        // An overcast hides it; fog makes the sky the air.
+        let over = Sky::new(
+            &table,
+            &AirState {
+                cloud: Some(super::super::atmosphere::Cloud::overcast(500.0)),
+                ..air
+            },
+        );
+        assert!(over.radiance(1.0) > 0.9 * over.air && over.radiance(1.0) <= over.air);
+        let fog = Sky::new(
+            &table,
+            &AirState {
+                fog: Some(super::super::atmosphere::Fog {
+                    visibility_m: 100.0,
+                }),
+                ..air
+            },
+        );
+        assert!(fog.radiance(1.0) > 0.9 * fog.air);
+        assert!(fog.transmittance(100.0) < 0.3 && sky.transmittance(100.0) > 0.98);
     }
 }

@@ -25,13 +25,17 @@
 use rayon::prelude::*;
 
 use super::atlas::GridShape;
+use super::conditions::SurfaceState;
 use super::facade::facade_sample;
+use super::fresnel::WaterMirror;
 use super::ground::ground_sample;
 use super::materials::{Channel, Exposure, Family, MaterialId};
+use super::moisture::{dew_point, latent_flux, LATENT_HEAT, PSYCHROMETRIC};
 use super::pattern::{band, disc, Sample};
-use super::radiance::{Sky, EXTINCTION};
-use super::rng::{hash, noise3, unit32, unit64};
+use super::radiance::Sky;
+use super::rng::{fbm2, hash, noise3, unit32, unit64};
 use super::scene::{Axis, Shape, Surface};
+use super::surface_water::{capacity, steady_dew, wet_emissivity};
 use super::thermal::incident_shortwave;
 use super::traversal::{Car, FramePose, Traversal};
 use super::world::{ThermalState, World};
@@ -58,6 +62,10 @@ struct CarTemps {
     glass_rear: f32,
     tyre: f32,
     exhaust: f32,
+    /// Water on the horizontal panels and glass (kg/m²).
+    water_top: f32,
+    /// Water on the sides.
+    water_side: f32,
 }
 
 /// Per-traversal rendering state: the snapshot, the sky, dynamic objects' temperatures.
@@ -75,6 +83,8 @@ pub struct TraversalScene {
     leaves: u32,
     /// Branch sway of this traversal, m.
     sway: [f64; 3],
+    /// Fresnel reflectance of still water.
+    water_mirror: WaterMirror,
 }
 
 /// A dynamic object for one frame.
@@ -127,26 +137,54 @@ impl TraversalScene {
     /// Prepares the traversal's dynamic temperatures at snapshot `snap` of `thermal`.
     pub fn new(world: &World, thermal: &ThermalState, snap: usize, trav: &Traversal) -> Self {
         let field = &thermal.field;
-        let sample = field.snapshots[snap].sample;
-        let day = &field.day;
-        let sun = day.sun[sample];
-        let air_k = day.air_k[sample];
-        let sky = Sky::new(
-            &world.band,
-            &day.weather,
-            super::thermal::sample_hour(sample),
-        );
+        let snapshot = &field.snapshots[snap];
+        let sample = snapshot.sample;
+        let sun = snapshot.sun;
+        let air_k = snapshot.air.air_k;
+        let sky = Sky::new(&world.band, &snapshot.air);
         let resp = |m: MaterialId| {
             let i = world
                 .atlas
                 .channel_index
                 .get(&Channel::full(m))
                 .expect("material channel");
-            &field.responses[i]
+            &snapshot.responses[i]
         };
         let steady = |m: MaterialId, normal: [f64; 3], lit: f64, psi: f64, extra: f64| -> f32 {
             let s = incident_shortwave(&sun, normal, lit, psi, Exposure::Full);
-            resp(m).steady(sample, psi as f32, s as f32, extra as f32)
+            resp(m).steady(0, psi as f32, s as f32, extra as f32)
+        };
+        // Water on a parked car's panel (thin sheets: quasi-steady): dew below the dew point,
+        // accumulating since sunset; after rain, the shower's water less what has evaporated.
+        let drive = snapshot.drive;
+        let dew_c = dew_point(snapshot.air.vapour_hpa);
+        let wet = |m: MaterialId, t: f32| -> (f32, f32) {
+            let r = resp(m);
+            let mm = m.get();
+            let h_c = world.params.climate.normals.convection() * mm.convection_factor;
+            let cap = capacity(m);
+            match drive.surface {
+                SurfaceState::Dry => (t, 0.0),
+                SurfaceState::Natural => {
+                    let (tw, rate) = steady_dew(t as f64, 1.0 / r.dc_gain as f64, h_c, dew_c);
+                    let w = (rate * snapshot.hours_since_sunset * 3600.0).min(cap);
+                    (tw as f32, w as f32)
+                }
+                SurfaceState::WetAfterRain { end_hour } => {
+                    let le = latent_flux(h_c, t as f64 - 273.15, snapshot.air.vapour_hpa);
+                    let since = (drive.time.hour() - end_hour).max(0.0) * 3600.0;
+                    let w = (cap - le.max(0.0) / LATENT_HEAT * since).max(0.0);
+                    if w > 0.0 {
+                        // Evaporative cooling, linearised: T = T_dry − H(0)·λE/(1 + H(0)·h_e·s).
+                        let s = super::moisture::saturation_slope(t as f64 - 273.15);
+                        let dc = r.dc_gain as f64;
+                        let tw = t as f64 - dc * le / (1.0 + dc * h_c / PSYCHROMETRIC * s);
+                        (tw as f32, w as f32)
+                    } else {
+                        (t, 0.0)
+                    }
+                }
+            }
         };
         let car_temps = |car: &Car, lit: f64| -> CarTemps {
             let f = car.front;
@@ -169,7 +207,7 @@ impl TraversalScene {
                         0.0,
                     ));
             let tyre_extra = if car.moving { 120.0 } else { 0.0 };
-            CarTemps {
+            let mut t = CarTemps {
                 side: side_t,
                 front: steady(car.paint, fwd, lit, 0.45, car.engine * 0.5),
                 rear: steady(car.paint, back, lit, 0.45, 0.0),
@@ -197,7 +235,25 @@ impl TraversalScene {
                 } else {
                     air_k as f32
                 },
+                water_top: 0.0,
+                water_side: 0.0,
+            };
+            if !car.moving {
+                let (roof, w_top) = wet(car.paint, t.roof);
+                t.roof = roof;
+                t.trunk = wet(car.paint, t.trunk).0;
+                if car.engine <= 0.0 {
+                    t.hood = wet(car.paint, t.hood).0;
+                }
+                t.glass_front = wet(MaterialId::CarGlass, t.glass_front).0;
+                t.glass_rear = wet(MaterialId::CarGlass, t.glass_rear).0;
+                let (side, w_side) = wet(car.paint, t.side);
+                t.side = side;
+                t.glass_side = wet(MaterialId::CarGlass, t.glass_side).0;
+                t.water_top = w_top;
+                t.water_side = 0.5 * w_side;
             }
+            t
         };
         let lit_at = |x: f64, y: f64| -> f64 {
             if !sun.is_up() {
@@ -232,10 +288,17 @@ impl TraversalScene {
                 + sun.dhi * 0.5
                 + 0.1 * sun.ghi()
         };
-        let clothing = resp(MaterialId::Clothing).steady(sample, 0.5, person_s(0.6) as f32, 0.0);
-        let skin = resp(MaterialId::Skin).steady(sample, 0.5, person_s(0.6) as f32, 0.0);
+        let clothing = resp(MaterialId::Clothing).steady(0, 0.5, person_s(0.6) as f32, 0.0);
+        let skin = resp(MaterialId::Skin).steady(0, 0.5, person_s(0.6) as f32, 0.0);
         let hood = steady(MaterialId::HoodPaint, [0.0, 0.0, 1.0], 1.0, 0.9, 0.0);
-        let sens = |m: MaterialId| resp(m).back_sensitivity;
+        let sens = |m: MaterialId| {
+            let i = world
+                .atlas
+                .channel_index
+                .get(&Channel::full(m))
+                .expect("material channel");
+            field.kernels[i].back_sensitivity
+        };
         Self {
             snap,
             sample,
@@ -246,6 +309,7 @@ impl TraversalScene {
             skin,
             hood,
             glass_sens: [sens(MaterialId::GlassSingle), sens(MaterialId::GlassDouble)],
+            water_mirror: WaterMirror::new(),
             leaves: (hash(&[trav.seed, 0x1ea7]) >> 32) as u32,
             sway: {
                 let h = |k: u64| (unit64(hash(&[trav.seed, 0x5a7, k])) - 0.5) * 0.4;
@@ -609,6 +673,7 @@ pub fn render_radiance(
         world,
         scene,
         temps: &snap.temps,
+        water: snap.water.as_deref(),
         psi: &thermal.field.psi,
         view: &view,
         dyns: &dyns,
@@ -627,10 +692,25 @@ pub fn render_radiance(
     out
 }
 
+/// Water (kg/m²) above which the ground's film overflows into puddles.
+const PUDDLE_FILM: f32 = 0.5;
+
+/// Whether the ground at `xy` holding `water` kg/m² is under a puddle: the relief's
+/// depressions are where a smooth value-noise field (features of about 1.5 m) exceeds 0.6,
+/// about an eighth of the surface; they fill from the deepest up as the water beyond the film
+/// (0.5 mm) grows towards the surface's capacity (1.5 mm).
+#[inline]
+fn puddle(seed: u32, xy: [f64; 2], water: f32) -> bool {
+    let fill = ((water - PUDDLE_FILM) / (1.5 - PUDDLE_FILM)).clamp(0.0, 1.0);
+    let depth = (fbm2(seed ^ 0x9dd1, (xy[0] / 1.5) as f32, (xy[1] / 1.5) as f32) - 0.6) / 0.4;
+    depth > 1.0 - fill
+}
+
 struct Ctx<'a> {
     world: &'a World,
     scene: &'a TraversalScene,
     temps: &'a [f32],
+    water: Option<&'a [f32]>,
     psi: &'a [f32],
     view: &'a View,
     dyns: &'a [DynPrim],
@@ -776,8 +856,7 @@ impl Ctx<'_> {
                         } else {
                             self.object(hit, p, t, inv, d, view3)
                         };
-                        let dist = (t * vl) as f32;
-                        let tau = (-EXTINCTION * dist).exp();
+                        let tau = sky.transmittance((t * vl) as f32);
                         tau * l + (1.0 - tau) * sky.air
                     }
                 }
@@ -800,7 +879,9 @@ impl Ctx<'_> {
         sky.surface(b, m.emissivity as f32, m.specular as f32, 0.9, view3, n)
     }
 
-    /// Radiance of a sample on a grid, given fractional texel coordinates.
+    /// Radiance of a sample on a grid, given fractional texel coordinates. On the ground
+    /// (`ground` = the point's x, y), water beyond the film fills the relief's depressions
+    /// into puddles, which mirror the sky by Fresnel reflection.
     #[allow(clippy::too_many_arguments)]
     fn radiance_of(
         &self,
@@ -811,17 +892,19 @@ impl Ctx<'_> {
         view3: [f32; 3],
         n: [f32; 3],
         fallback_open: bool,
+        ground: Option<[f64; 2]>,
     ) -> f32 {
         let sky = &self.scene.sky;
         let atlas = &self.world.atlas;
         let g = &atlas.grids[grid as usize];
         let one = |fam: Family, mix: f32| -> Option<f32> {
-            let (mut t, psi) = match g.lookup(self.temps, self.psi, fi, fj, fam, mix) {
-                Some(v) => v,
-                None if fallback_open => atlas.grids[atlas.open_grid as usize]
-                    .lookup(self.temps, self.psi, 0.0, 0.0, fam, mix)?,
-                None => return None,
-            };
+            let (mut t, psi, w) =
+                match g.lookup_wet(self.temps, self.psi, self.water, fi, fj, fam, mix) {
+                    Some(v) => v,
+                    None if fallback_open => atlas.grids[atlas.open_grid as usize]
+                        .lookup_wet(self.temps, self.psi, self.water, 0.0, 0.0, fam, mix)?,
+                    None => return None,
+                };
             if s.tag != 0 {
                 let k = match fam {
                     Family::GlassSingle => self.scene.glass_sens[0],
@@ -831,7 +914,16 @@ impl Ctx<'_> {
                 t += k * (unit32(s.tag) - 0.4) * 5.0;
             }
             let b = self.world.band.radiance(t);
-            Some(sky.surface(b, fam.emissivity(mix), fam.specular(mix), psi, view3, n))
+            if w > PUDDLE_FILM {
+                if let Some(xy) = ground {
+                    if fam.impervious() && puddle(self.world.town.texture_seed, xy, w) {
+                        let r = self.scene.water_mirror.reflectance(-view3[2]);
+                        return Some(sky.water(b, r, psi, view3, n));
+                    }
+                }
+            }
+            let eps = wet_emissivity(fam.emissivity(mix), w);
+            Some(sky.surface(b, eps, fam.specular(mix), psi, view3, n))
         };
         let base = one(s.base, s.base_mix).unwrap_or(sky.air);
         if s.cover > 0.0 {
@@ -859,7 +951,16 @@ impl Ctx<'_> {
             },
             None => (atlas.open_grid, 0.0, 0.0),
         };
-        self.radiance_of(grid, fi, fj, &s, view3, [0.0, 0.0, 1.0], true)
+        self.radiance_of(
+            grid,
+            fi,
+            fj,
+            &s,
+            view3,
+            [0.0, 0.0, 1.0],
+            true,
+            Some([p[0], p[1]]),
+        )
     }
 
     fn object(
@@ -948,7 +1049,7 @@ impl Ctx<'_> {
                     Surface::Trunk => Sample::plain(Family::Bark, 0.5),
                     Surface::Canopy(_) => Sample::plain(Family::Canopy, 0.5),
                 };
-                self.radiance_of(gi, fi, fj, &s, view3, n, false)
+                self.radiance_of(gi, fi, fj, &s, view3, n, false, None)
             }
             Shape::Cylinder { c, z0, z1, .. } => {
                 let g = &world.atlas.grids[g0 as usize];
@@ -970,7 +1071,7 @@ impl Ctx<'_> {
                         Sample::plain(Family::Bark, nn)
                     }
                 };
-                self.radiance_of(g0, fi, fj, &s, view3, n, false)
+                self.radiance_of(g0, fi, fj, &s, view3, n, false, None)
             }
             Shape::Spheroid { c, a, b } => {
                 let g = &world.atlas.grids[g0 as usize];
@@ -1000,6 +1101,7 @@ impl Ctx<'_> {
                     view3,
                     [nn[0] as f32, nn[1] as f32, nn[2] as f32],
                     false,
+                    None,
                 )
             }
         }
@@ -1029,17 +1131,18 @@ impl Ctx<'_> {
                 _ => [0.0, 0.0, -1.0],
             }
         };
-        let emit = |m: MaterialId, temp: f32, n: [f32; 3], psi: f32| -> f32 {
+        let emit_wet = |m: MaterialId, temp: f32, n: [f32; 3], psi: f32, water: f32| -> f32 {
             let mm = m.get();
             sky.surface(
                 table.radiance(temp),
-                mm.emissivity as f32,
+                wet_emissivity(mm.emissivity as f32, water),
                 mm.specular as f32,
                 psi,
                 view3,
                 n,
             )
         };
+        let emit = |m: MaterialId, temp: f32, n: [f32; 3], psi: f32| emit_wet(m, temp, n, psi, 0.0);
         match dp.kind {
             DynKind::Person { top } => {
                 let (m, temp) = if p[2] > top - 0.25 {
@@ -1073,7 +1176,7 @@ impl Ctx<'_> {
                 let _ = d;
                 if cabin {
                     if hit.face >= 4 {
-                        return emit(paint, temps.roof, n, 0.9);
+                        return emit_wet(paint, temps.roof, n, 0.9, temps.water_top);
                     }
                     let zb = 0.62 * car.size[2];
                     let zrel = p[2] - zb;
@@ -1086,17 +1189,22 @@ impl Ctx<'_> {
                         (temps.glass_rear, temps.rear)
                     };
                     let g = band(zrel, 0.06, hgt - 0.07, fp);
-                    let lp = emit(paint, paint_t, n, 0.45);
-                    let lg = emit(MaterialId::CarGlass, glass_t, n, 0.45);
+                    let w = if side_face {
+                        temps.water_side
+                    } else {
+                        temps.water_top
+                    };
+                    let lp = emit_wet(paint, paint_t, n, 0.45, w);
+                    let lg = emit_wet(MaterialId::CarGlass, glass_t, n, 0.45, w);
                     return lp + (lg - lp) * g;
                 }
                 if hit.face >= 4 {
                     // Hood in front of the cabin, trunk behind.
                     let temp = if u > 0.6 * l { temps.hood } else { temps.trunk };
-                    return emit(paint, temp, n, 0.85);
+                    return emit_wet(paint, temp, n, 0.85, temps.water_top);
                 }
                 if side_face {
-                    let lp = emit(paint, temps.side, n, 0.45);
+                    let lp = emit_wet(paint, temps.side, n, 0.45, temps.water_side);
                     let wheel = disc(
                         ((u - 0.18 * l).powi(2) + (p[2] - 0.32).powi(2)).sqrt(),
                         0.32,

@@ -2,7 +2,7 @@
 //! evaluation read synthetic and real data the same way:
 //!
 //! ```text
-//! DIR/world.json                                   parameters, seed, per-sequence facts
+//! DIR/world.json                                   parameters, seed, every sequence's conditions
 //! DIR/<prefix>_<time>/image/stereo_thermal_14_left/<ns>.png   16-bit PNG, 14-bit counts
 //! DIR/<prefix>_<time>/pose/global_pose.csv         t_sec,x,y,z,roll_deg,pitch_deg,yaw_deg
 //! DIR/<prefix>_<time>/pose/local_pose.csv          the same (the world frame is local)
@@ -13,7 +13,8 @@
 //! Pose files have no header, like the real ones, one row per frame; x, y, z are metres east,
 //! north and up in the world frame, yaw is counter-clockwise from east (degrees), and the
 //! pose is the camera's. Time stamps are UNIX nanoseconds of the site's local clock time on
-//! the configured day, so `<ns>` and `t_sec` agree exactly.
+//! the drive's day (the climate's day 0 plus the drive's day), so `<ns>` and `t_sec` agree
+//! exactly.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -24,8 +25,8 @@ use rayon::prelude::*;
 use crate::atomic::write_bytes_atomic;
 use crate::error::{Error, Result};
 
-use super::params::TimeOfDay;
-use super::sun::{sun_at, Site};
+use super::conditions::Drive;
+use super::sun::Site;
 use super::world::World;
 
 /// Progress reports of [`write_sthereo`].
@@ -49,6 +50,8 @@ pub enum Progress {
 pub struct SequenceSummary {
     /// Sequence folder name.
     pub name: String,
+    /// The drive.
+    pub drive: Drive,
     /// Local clock hour.
     pub hour: f64,
     /// Frames written.
@@ -77,9 +80,10 @@ fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
     era * 146_097 + doe - 719_468
 }
 
-/// UNIX nanoseconds of local clock `hour` on the site's day.
-pub fn start_ns(site: &Site, hour: f64) -> i64 {
-    let days = days_from_civil(site.year as i64, 1, 1) + site.day_of_year as i64 - 1;
+/// UNIX nanoseconds of local clock `hour` on day `day_of_year` of the site's year (values
+/// past the year's end run into the next year).
+pub fn start_ns(site: &Site, day_of_year: i64, hour: f64) -> i64 {
+    let days = days_from_civil(site.year as i64, 1, 1) + day_of_year - 1;
     let local_midnight = days * 86_400 - (site.utc_offset_h * 3600.0).round() as i64;
     local_midnight * 1_000_000_000 + (hour * 3.6e12).round() as i64
 }
@@ -119,17 +123,22 @@ fn mkdir(p: &Path) -> Result<()> {
     std::fs::create_dir_all(p).map_err(|e| Error::io(p, e))
 }
 
-/// Renders and writes one traversal per entry of `times` (traversal index = position) into
-/// `out`, sequences named `<prefix>_<time name>`. `progress` is called from worker threads.
-pub fn write_sthereo(
+/// Renders and writes one traversal per entry of `drives` (traversal index = position) into
+/// `out`, sequences named `<prefix>_<drive name>` ([`Drive::name`]). `progress` is called
+/// from worker threads.
+pub fn write_sthereo<D: Into<Drive> + Copy>(
     world: &World,
     out: &Path,
-    times: &[TimeOfDay],
+    drives: &[D],
     prefix: &str,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<WriteSummary> {
-    if times.is_empty() {
+    let drives: Vec<Drive> = drives.iter().map(|&d| d.into()).collect();
+    if drives.is_empty() {
         return Err(Error::param("times", "no time of day given"));
+    }
+    for d in &drives {
+        d.validate()?;
     }
     if prefix.is_empty() || prefix.contains(['/', '\\']) {
         return Err(Error::param(
@@ -137,9 +146,9 @@ pub fn write_sthereo(
             format!("{prefix:?} is not a plain folder-name prefix"),
         ));
     }
-    let mut names: Vec<String> = times
+    let mut names: Vec<String> = drives
         .iter()
-        .map(|t| format!("{prefix}_{}", t.name()))
+        .map(|d| format!("{prefix}_{}", d.name()))
         .collect();
     names.sort();
     if names.windows(2).any(|w| w[0] == w[1]) {
@@ -151,11 +160,11 @@ pub fn write_sthereo(
     mkdir(out)?;
     progress(Progress::Stage("thermal precomputation".into()));
     let t0 = Instant::now();
-    let thermal = world.thermal(times)?;
+    let thermal = world.thermal(&drives)?;
     let thermal_seconds = t0.elapsed().as_secs_f64();
     let mut sequences = Vec::new();
-    for (k, &time) in times.iter().enumerate() {
-        let name = format!("{prefix}_{}", time.name());
+    for (k, &drive) in drives.iter().enumerate() {
+        let name = format!("{prefix}_{}", drive.name());
         let seq = out.join(&name);
         let img_dir = seq.join("image").join("stereo_thermal_14_left");
         for d in [
@@ -166,10 +175,11 @@ pub fn write_sthereo(
         ] {
             mkdir(d)?;
         }
-        let trav = world.traversal(time, k as u32);
-        let scene = world.scene(&thermal, &trav)?;
+        let trav = world.traversal(drive, k as u32);
+        let scene = world.scene(&thermal, drive, &trav)?;
         let sensor = world.sensor(&trav);
-        let t_start = start_ns(&world.params.site, time.hour());
+        let doy = world.params.climate.day0_of_year as i64 + drive.day as i64;
+        let t_start = start_ns(&world.params.site, doy, drive.time.hour());
         let stamps: Vec<i64> = trav
             .frames
             .iter()
@@ -216,7 +226,8 @@ pub fn write_sthereo(
         )?;
         sequences.push(SequenceSummary {
             name,
-            hour: time.hour(),
+            drive,
+            hour: drive.time.hour(),
             frames: trav.frames.len(),
             seconds: t1.elapsed().as_secs_f64(),
         });
@@ -225,31 +236,66 @@ pub fn write_sthereo(
         thermal_seconds,
         sequences,
     };
-    write_world_json(world, out, times, &summary)?;
+    write_world_json(world, out, &thermal, &summary)?;
     Ok(summary)
 }
 
 fn write_world_json(
     world: &World,
     out: &Path,
-    times: &[TimeOfDay],
+    thermal: &super::world::ThermalState,
     summary: &WriteSummary,
 ) -> Result<()> {
     let p = &world.params;
-    let seqs: Vec<serde_json::Value> = times
+    let seqs: Vec<serde_json::Value> = summary
+        .sequences
         .iter()
-        .zip(&summary.sequences)
-        .map(|(t, s)| {
-            let sun = sun_at(&p.site, t.hour());
+        .map(|s| {
+            let d = s.drive;
+            let snap = thermal.snapshot(&d);
+            let doy = p.climate.day0_of_year as i64 + d.day as i64;
+            let day = p.climate.day(p.seed, d.day);
+            let (wet_share, water_mean) = snap
+                .and_then(|sn| sn.water.as_ref())
+                .map(|w| {
+                    let wet = w.iter().filter(|&&x| x > 0.01).count();
+                    (
+                        wet as f64 / w.len().max(1) as f64,
+                        w.iter().map(|&x| x as f64).sum::<f64>() / w.len().max(1) as f64,
+                    )
+                })
+                .unwrap_or((0.0, 0.0));
             serde_json::json!({
                 "name": s.name,
-                "time": t.name(),
-                "hour": t.hour(),
+                "time": d.time.name(),
+                "hour": d.time.hour(),
+                "day": d.day,
+                "day_of_year": doy,
+                "sky": d.sky,
+                "surface": d.surface,
                 "frames": s.frames,
-                "sun_elevation_deg": sun.elevation_deg,
-                "sun_azimuth_deg": sun.azimuth_deg,
-                "air_temperature_c": p.weather.air_k(t.hour()) - 273.15,
-                "start_ns": start_ns(&p.site, t.hour()),
+                "start_ns": start_ns(&p.site, doy, d.time.hour()),
+                "day_weather": {
+                    "air_mean_c": day.air_mean_c,
+                    "air_half_range_k": day.air_amplitude_k,
+                    "vapour_hpa": day.vapour_hpa,
+                    "dew_point_c": day.dew_point_c(),
+                },
+                "at_drive_time": snap.map(|sn| serde_json::json!({
+                    "air_temperature_c": sn.air.air_c(),
+                    "vapour_hpa": sn.air.vapour_hpa,
+                    "dew_point_c": super::moisture::dew_point(sn.air.vapour_hpa),
+                    "wet_bulb_c": sn.wet_bulb_c,
+                    "cloud": sn.air.cloud,
+                    "fog": sn.air.fog,
+                    "downwelling_longwave_w_m2": sn.air.downwelling_longwave(),
+                    "sun_elevation_deg": sn.sun.elevation_deg,
+                    "sun_azimuth_deg": sn.sun.azimuth_deg,
+                    "dni_w_m2": sn.sun.dni,
+                    "dhi_w_m2": sn.sun.dhi,
+                    "wet_texel_channel_share": wet_share,
+                    "mean_water_kg_m2": water_mean,
+                })),
             })
         })
         .collect();
@@ -271,9 +317,9 @@ fn write_world_json(
     write_bytes_atomic(&out.join("world.json"), text.as_bytes())
 }
 
-/// The folder of sequence `time` under `out`.
-pub fn sequence_dir(out: &Path, prefix: &str, time: TimeOfDay) -> PathBuf {
-    out.join(format!("{prefix}_{}", time.name()))
+/// The folder of sequence `drive` under `out`.
+pub fn sequence_dir(out: &Path, prefix: &str, drive: impl Into<Drive>) -> PathBuf {
+    out.join(format!("{prefix}_{}", drive.into().name()))
 }
 
 #[cfg(test)]
@@ -286,7 +332,9 @@ mod tests {
         assert_eq!(days_from_civil(2000, 3, 1), 11_017);
         // 2021-10-15 00:00 KST = 2021-10-14 15:00 UTC = 1634223600 s.
         let site = Site::default();
-        assert_eq!(start_ns(&site, 0.0), 1_634_223_600_000_000_000);
+        assert_eq!(start_ns(&site, 288, 0.0), 1_634_223_600_000_000_000);
+        // STheReO's Valley evening: 27 August 2021 (day 239), 23:15 KST.
+        assert_eq!(start_ns(&site, 239, 23.25), 1_630_073_700_000_000_000);
         assert_eq!(ns_to_sec(1_634_223_600_123_456_789), "1634223600.123456789");
     }
 }

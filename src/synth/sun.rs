@@ -22,8 +22,8 @@
 
 use std::f64::consts::PI;
 
-/// Where and when the world is: the site and the day (the same day is repeated, so the
-/// periodic thermal state is that of a run of identical cloudless days).
+/// Where the world is, and the calendar year of its time stamps (the date comes from the
+/// climate: [`super::climate::Climate::day0_of_year`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Site {
     /// Latitude in degrees north (default 36.37°, KAIST, Daejeon: the STheReO campus).
@@ -34,9 +34,6 @@ pub struct Site {
     pub utc_offset_h: f64,
     /// Calendar year, for the file time stamps (default 2021).
     pub year: i32,
-    /// Day of the year, 1 = 1 January (default 288 = 15 October: mid-autumn, sun at noon
-    /// ≈ 45° high, sunrise ≈ 06:35 and sunset ≈ 17:55 local time).
-    pub day_of_year: u32,
 }
 
 impl Default for Site {
@@ -46,7 +43,6 @@ impl Default for Site {
             longitude_deg: 127.36,
             utc_offset_h: 9.0,
             year: 2021,
-            day_of_year: 288,
         }
     }
 }
@@ -78,11 +74,12 @@ impl SunState {
     }
 }
 
-/// The sun for `site` at local clock time `hour` (hours after local midnight; values outside
-/// 0..24 wrap within the same day, the day being repeated).
-pub fn sun_at(site: &Site, hour: f64) -> SunState {
+/// The sun for `site` on day `day_of_year` (1 = 1 January; 288 = 15 October: sun at noon
+/// ≈ 45° high, sunrise ≈ 06:35 and sunset ≈ 17:55 local time) at local clock time `hour`
+/// (hours after local midnight; values outside 0..24 wrap within the same day).
+pub fn sun_at(site: &Site, day_of_year: u32, hour: f64) -> SunState {
     let hour = hour.rem_euclid(24.0);
-    let doy = site.day_of_year.clamp(1, 366) as f64;
+    let doy = day_of_year.clamp(1, 366) as f64;
     let g = 2.0 * PI / 365.0 * (doy - 1.0 + (hour - 12.0) / 24.0);
     let eqtime = 229.18
         * (0.000075 + 0.001868 * g.cos()
@@ -138,7 +135,7 @@ mod tests {
         let site = Site::default();
         // Solar noon ≈ 12:16 KST in mid-October (longitude 127.36°E, EoT ≈ +14 min).
         let noon = (0..=120)
-            .map(|m| sun_at(&site, 11.5 + m as f64 / 60.0))
+            .map(|m| sun_at(&site, 288, 11.5 + m as f64 / 60.0))
             .max_by(|a, b| a.elevation_deg.total_cmp(&b.elevation_deg))
             .unwrap();
         // 90° − 36.37° − 8.3° (declination on 15 October) ≈ 45.3°.
@@ -151,14 +148,14 @@ mod tests {
     #[test]
     fn morning_sun_in_the_east_afternoon_in_the_west_night_dark() {
         let site = Site::default();
-        let m = sun_at(&site, 9.0);
-        let a = sun_at(&site, 15.0);
-        let e = sun_at(&site, 20.0);
+        let m = sun_at(&site, 288, 9.0);
+        let a = sun_at(&site, 288, 15.0);
+        let e = sun_at(&site, 288, 20.0);
         assert!(m.direction[0] > 0.3 && m.is_up(), "{m:?}");
         assert!(a.direction[0] < -0.3 && a.is_up(), "{a:?}");
         assert!(!e.is_up() && e.dni == 0.0 && e.dhi == 0.0, "{e:?}");
         // Sunset between 17:30 and 18:15.
-        assert!(sun_at(&site, 17.5).is_up());
-        assert!(!sun_at(&site, 18.25).is_up());
+        assert!(sun_at(&site, 288, 17.5).is_up());
+        assert!(!sun_at(&site, 288, 18.25).is_up());
     }
 }

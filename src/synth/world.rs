@@ -4,14 +4,15 @@
 use crate::error::{Error, Result};
 use crate::frame::ThermalFrame;
 
-use super::atlas::{compute_field, Atlas, ThermalField};
-use super::params::{TimeOfDay, WorldParams};
+use super::atlas::{compute_field, Atlas, Snapshot, ThermalField};
+use super::conditions::{Drive, History};
+use super::params::WorldParams;
 use super::radiance::{BandTable, Radiometry};
 use super::raycast::Accel;
 use super::render::{render_radiance, TraversalScene};
 use super::scene::{generate, Town};
 use super::sensor::Sensor;
-use super::thermal::{sample_index, DayGrid};
+use super::thermal::DayGrid;
 use super::traversal::{plan, Path, Traversal};
 
 /// A synthetic world (geometry and surfaces; see [`World::thermal`] for temperatures).
@@ -32,19 +33,26 @@ pub struct World {
     pub radiometry: Radiometry,
 }
 
-/// The world's surface temperatures at a set of times of day.
+/// The world's surface temperatures and water on a set of drives.
 pub struct ThermalState {
-    /// Times, in snapshot order.
-    pub times: Vec<TimeOfDay>,
+    /// Drives, in snapshot order.
+    pub drives: Vec<Drive>,
     /// The computed field.
     pub field: ThermalField,
 }
 
 impl ThermalState {
-    /// The snapshot index of `time` (matched by clock hour), if computed.
-    pub fn snapshot_of(&self, time: TimeOfDay) -> Option<usize> {
-        let s = sample_index(time.hour());
-        self.field.snapshots.iter().position(|sn| sn.sample == s)
+    /// The snapshot index of `drive`, if computed.
+    pub fn snapshot_of(&self, drive: &Drive) -> Option<usize> {
+        self.field
+            .snapshots
+            .iter()
+            .position(|sn| sn.drive == *drive)
+    }
+
+    /// The snapshot of `drive`, if computed.
+    pub fn snapshot(&self, drive: &Drive) -> Option<&Snapshot> {
+        self.snapshot_of(drive).map(|i| &self.field.snapshots[i])
     }
 }
 
@@ -80,30 +88,57 @@ impl World {
         self.path.length()
     }
 
-    /// Computes the periodic thermal state of every surface texel at each of `times`.
-    pub fn thermal(&self, times: &[TimeOfDay]) -> Result<ThermalState> {
-        if times.is_empty() {
-            return Err(Error::param("times", "no time of day given"));
+    /// The sun's path and the climate of this world.
+    pub fn day_grid(&self) -> DayGrid {
+        DayGrid::new(&self.params.site, &self.params.climate)
+    }
+
+    /// The weather history of `drive` in this world.
+    pub fn history(&self, drive: &Drive) -> Result<History> {
+        drive.validate()?;
+        let grid = self.day_grid();
+        Ok(History::new(
+            &self.params.climate,
+            self.params.seed,
+            drive,
+            &grid.sun,
+        ))
+    }
+
+    /// Computes the temperature and water of every surface texel on each of `drives` (each
+    /// distinct drive once).
+    pub fn thermal<D: Into<Drive> + Copy>(&self, drives: &[D]) -> Result<ThermalState> {
+        if drives.is_empty() {
+            return Err(Error::param("times", "no drive given"));
         }
-        let day = DayGrid::new(&self.params.site, &self.params.weather);
-        let mut samples: Vec<usize> = times.iter().map(|t| sample_index(t.hour())).collect();
-        samples.sort_unstable();
-        samples.dedup();
-        let field = compute_field(&self.town, &self.atlas, &self.accel, &day, &samples);
+        let mut unique: Vec<Drive> = Vec::new();
+        for d in drives {
+            let d: Drive = (*d).into();
+            if !unique.contains(&d) {
+                unique.push(d);
+            }
+        }
+        let histories = unique
+            .iter()
+            .map(|d| self.history(d))
+            .collect::<Result<Vec<_>>>()?;
+        let day = self.day_grid();
+        let field = compute_field(&self.town, &self.atlas, &self.accel, &day, &histories);
         Ok(ThermalState {
-            times: times.to_vec(),
+            drives: unique,
             field,
         })
     }
 
-    /// Plans traversal number `index` at `time`.
-    pub fn traversal(&self, time: TimeOfDay, index: u32) -> Traversal {
+    /// Plans traversal number `index` on `drive`.
+    pub fn traversal<D: Into<Drive>>(&self, drive: D, index: u32) -> Traversal {
+        let drive: Drive = drive.into();
         let p = &self.params;
         plan(
             &self.town,
             &self.path,
             p.seed,
-            time.hour(),
+            drive.time.hour(),
             index,
             p.frame_rate_hz,
             p.speed_m_s,
@@ -126,14 +161,16 @@ impl World {
         )
     }
 
-    /// Prepares rendering of `trav` (dynamic objects' temperatures at its time).
-    pub fn scene(&self, thermal: &ThermalState, trav: &Traversal) -> Result<TraversalScene> {
-        let time = TimeOfDay::Custom(trav.hour);
-        let snap = thermal.snapshot_of(time).ok_or_else(|| {
-            Error::param(
-                "times",
-                format!("no thermal snapshot for {:.2} h", trav.hour),
-            )
+    /// Prepares rendering of `trav` on `drive` (dynamic objects' temperatures at its time).
+    pub fn scene<D: Into<Drive>>(
+        &self,
+        thermal: &ThermalState,
+        drive: D,
+        trav: &Traversal,
+    ) -> Result<TraversalScene> {
+        let drive: Drive = drive.into();
+        let snap = thermal.snapshot_of(&drive).ok_or_else(|| {
+            Error::param("times", format!("no thermal snapshot for drive {drive}"))
         })?;
         Ok(TraversalScene::new(self, thermal, snap, trav))
     }
@@ -165,18 +202,18 @@ impl World {
 
 impl World {
     /// Temperature (K) and sky view factor of `family` (texture value `mix`) on the ground at
-    /// (x, y) at `time`; `None` if that family is not simulated there or `time` was not
+    /// (x, y) on `drive`; `None` if that family is not simulated there or `drive` was not
     /// computed. Points outside the detailed ground tiles read the open, unshadowed ground.
     pub fn ground_temperature(
         &self,
         thermal: &ThermalState,
-        time: TimeOfDay,
+        drive: impl Into<Drive>,
         x: f64,
         y: f64,
         family: super::materials::Family,
         mix: f32,
     ) -> Option<(f32, f32)> {
-        let snap = &thermal.field.snapshots[thermal.snapshot_of(time)?];
+        let snap = thermal.snapshot(&drive.into())?;
         let atlas = &self.atlas;
         let (g, fi, fj) = match atlas.tiles.at(x, y) {
             Some(gi) => match atlas.grids[gi as usize].shape {
@@ -191,16 +228,16 @@ impl World {
     }
 
     /// Mean temperature (K) of channel `channel` (0 or 1: the family's two variants) of
-    /// `family` over every texel of static primitive `prim` at `time`.
+    /// `family` over every texel of static primitive `prim` on `drive`.
     pub fn primitive_mean_temperature(
         &self,
         thermal: &ThermalState,
-        time: TimeOfDay,
+        drive: impl Into<Drive>,
         prim: usize,
         family: super::materials::Family,
         channel: usize,
     ) -> Option<f32> {
-        let snap = &thermal.field.snapshots[thermal.snapshot_of(time)?];
+        let snap = thermal.snapshot(&drive.into())?;
         let first = *self.atlas.prim_grid.get(prim)? as usize;
         let last = self
             .atlas

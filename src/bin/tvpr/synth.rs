@@ -6,8 +6,11 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use thermal_vpr::synth::conditions::parse_drives;
 use thermal_vpr::synth::contact_sheet::{contact_sheet, SheetParams};
-use thermal_vpr::synth::{write_sthereo, Progress, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{
+    write_sthereo, Climate, ClimateName, Drive, Progress, World, WorldParams,
+};
 
 /// Arguments of `tvpr synth`.
 #[derive(clap::Args, Debug, Clone)]
@@ -26,10 +29,28 @@ pub struct SynthArgs {
     /// Minimum route length in metres [default: 1500, or 1000 with --demo].
     #[arg(long)]
     pub length_m: Option<f64>,
-    /// Comma-separated times of day: morning (09:00), afternoon (15:00), evening (20:00),
-    /// HH:MM or a decimal hour.
+    /// Comma-separated times of day, one traversal each: morning (09:00), afternoon (15:00),
+    /// evening (20:00), HH:MM or a decimal hour.
     #[arg(long, default_value = "morning,afternoon,evening")]
     pub times: String,
+    /// The climate: october-dry (mid-October, dry: the original world) or sthereo-august
+    /// (late August in Daejeon, humid: STheReO's recording days) [default: october-dry, or
+    /// the climate in --params].
+    #[arg(long)]
+    pub climate: Option<ClimateName>,
+    /// The day of each traversal (comma-separated, one for all or one per time; 0 is the
+    /// climate's day 0, days may be negative): each day has its own air and humidity.
+    #[arg(long, default_value = "")]
+    pub days: String,
+    /// The sky of each traversal's day: clear, cirrus, overcast[:BASE_M] (default base
+    /// 500 m) or fog[:VISIBILITY_M] (night fog, default 200 m); one for all or one per time.
+    #[arg(long, default_value = "")]
+    pub sky: String,
+    /// The surfaces: natural (dew as the energy balance leaves it), dry (no condensation) or
+    /// wet:HH:MM (after a shower that ended at HH:MM on the traversal's day); one for all or
+    /// one per time.
+    #[arg(long, default_value = "")]
+    pub surface: String,
     /// The demo size: a 1 km route with a frame about every 2 m (4 Hz).
     #[arg(long)]
     pub demo: bool,
@@ -110,13 +131,21 @@ impl SynthArgs {
         if self.no_hood {
             p.camera.hood = false;
         }
+        if let Some(c) = self.climate {
+            p.climate = Climate::named(c);
+        }
         Ok(p)
+    }
+
+    /// The drives these arguments describe.
+    pub fn drives(&self) -> thermal_vpr::Result<Vec<Drive>> {
+        parse_drives(&self.times, &self.days, &self.sky, &self.surface)
     }
 }
 
 /// Runs `tvpr synth`.
 pub fn run(args: &SynthArgs) -> thermal_vpr::Result<()> {
-    let times = TimeOfDay::parse_list(&args.times)?;
+    let times = args.drives()?;
     if !args.sheet_only {
         generate(args, &times)?;
     }
@@ -140,7 +169,7 @@ pub fn run(args: &SynthArgs) -> thermal_vpr::Result<()> {
     Ok(())
 }
 
-fn generate(args: &SynthArgs, times: &[TimeOfDay]) -> thermal_vpr::Result<()> {
+fn generate(args: &SynthArgs, times: &[Drive]) -> thermal_vpr::Result<()> {
     let params = args.params()?;
     let t0 = Instant::now();
     let world = World::generate(&params)?;
@@ -181,7 +210,8 @@ fn generate(args: &SynthArgs, times: &[TimeOfDay]) -> thermal_vpr::Result<()> {
         let total: usize = summary.sequences.iter().map(|s| s.frames).sum();
         let render: f64 = summary.sequences.iter().map(|s| s.seconds).sum();
         eprintln!(
-            "world: {:.0} m route, {} buildings, {} trees, {} texels ({t_world:.1} s); thermal {:.1} s; {} frames in {:.1} s ({:.1} ms/frame)",
+            "world ({}): {:.0} m route, {} buildings, {} trees, {} texels ({t_world:.1} s); thermal {:.1} s; {} frames in {:.1} s ({:.1} ms/frame)",
+            params.climate.name,
             world.route_length(),
             world.town.buildings.len(),
             world.town.trees.len(),
