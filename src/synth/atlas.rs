@@ -234,6 +234,22 @@ impl TexelGrid {
             .map(|(t, p, _)| (t, p))
     }
 
+    /// The index (in the ψ array) of the texel nearest to fractional coordinates (fi, fj).
+    #[inline]
+    pub fn nearest_texel(&self, fi: f64, fj: f64) -> usize {
+        let (nu, nv) = (self.nu as i64, self.nv as i64);
+        let i = if matches!(
+            self.shape,
+            GridShape::Cylinder { .. } | GridShape::Spheroid { .. }
+        ) {
+            (fi.round() as i64).rem_euclid(nu)
+        } else {
+            (fi.round() as i64).clamp(0, nu - 1)
+        };
+        let j = (fj.round() as i64).clamp(0, nv - 1);
+        self.texel0 as usize + (j * nu + i) as usize
+    }
+
     /// [`TexelGrid::lookup`] with the water on the surface (kg/m², 0 without `water`).
     #[inline]
     #[allow(clippy::too_many_arguments)]
@@ -665,6 +681,9 @@ pub struct Snapshot {
     pub wet_bulb_c: f64,
     /// Hours since the sun set (0 by day), for the dew on dynamic objects.
     pub hours_since_sunset: f64,
+    /// Each texel's unshadowed fraction towards the sun at the drive's time, in 1/255 (0 at
+    /// night).
+    pub sun_fraction: Vec<u8>,
     /// Every channel's response at the drive's time (index 0), indexed like
     /// `Atlas::channels`.
     pub responses: Vec<ChannelResponse>,
@@ -796,7 +815,17 @@ pub fn compute_field(
     knots.sort_unstable();
     knots.dedup();
     let daylight = day.daylight_range();
-    type GridOut = (Vec<f32>, Vec<Vec<f32>>, Vec<Vec<f32>>);
+    type GridOut = (Vec<f32>, Vec<Vec<f32>>, Vec<Vec<f32>>, Vec<Vec<u8>>);
+    // The knot of each drive's time, when the sun is up then.
+    let drive_knot: Vec<Option<usize>> = samples
+        .iter()
+        .map(|s| {
+            day.sun[*s]
+                .is_up()
+                .then(|| knots.iter().position(|k| k == s))
+                .flatten()
+        })
+        .collect();
     let per_grid: Vec<GridOut> = atlas
         .grids
         .par_iter()
@@ -811,6 +840,8 @@ pub fn compute_field(
                 .iter()
                 .map(|_| Vec::with_capacity(g.len() * n_ch))
                 .collect();
+            let mut sun_out: Vec<Vec<u8>> =
+                plans.iter().map(|_| Vec::with_capacity(g.len())).collect();
             let mut dirs = [[0.0; 3]; 16];
             let mut lit = vec![0.0f32; knots.len()];
             let mut b = vec![0.0f32; daylight.len()];
@@ -869,6 +900,11 @@ pub fn compute_field(
                         };
                     }
                     psi_out.push(psi);
+                    for (out, knot) in sun_out.iter_mut().zip(&drive_knot) {
+                        out.push(
+                            knot.map_or(0, |k| (lit[k].clamp(0.0, 1.0) * 255.0).round() as u8),
+                        );
+                    }
                     let exposure = surface_water::rain_exposure(n[2], psi as f64);
                     for (si, plan) in plans.iter().enumerate() {
                         for &c in &g.channels {
@@ -925,7 +961,7 @@ pub fn compute_field(
                     }
                 }
             }
-            (psi_out, temps_out, water_out)
+            (psi_out, temps_out, water_out, sun_out)
         })
         .collect();
     let mut psi = Vec::with_capacity(atlas.n_texels);
@@ -937,8 +973,15 @@ pub fn compute_field(
         .iter()
         .map(|_| Vec::with_capacity(atlas.n_temps))
         .collect();
-    for (p, t, w) in per_grid {
+    let mut suns: Vec<Vec<u8>> = plans
+        .iter()
+        .map(|_| Vec::with_capacity(atlas.n_texels))
+        .collect();
+    for (p, t, w, f) in per_grid {
         psi.extend(p);
+        for (s, v) in suns.iter_mut().zip(f) {
+            s.extend(v);
+        }
         for (s, v) in snaps.iter_mut().zip(t) {
             s.extend(v);
         }
@@ -949,8 +992,8 @@ pub fn compute_field(
     let snapshots = plans
         .into_iter()
         .zip(histories)
-        .zip(snaps.into_iter().zip(waters))
-        .map(|((plan, hist), (temps, water))| {
+        .zip(snaps.into_iter().zip(waters).zip(suns))
+        .map(|((plan, hist), ((temps, water), sun_fraction))| {
             let w = History::last_day(plan.sample);
             let air = hist.air_state(w);
             let sun = hist.sun_at(w, &day.sun[plan.sample]);
@@ -983,6 +1026,7 @@ pub fn compute_field(
                 sun,
                 wet_bulb_c: wet_bulb(air.air_c(), air.vapour_hpa),
                 hours_since_sunset,
+                sun_fraction,
                 responses,
             }
         })

@@ -40,6 +40,7 @@ pub mod conditions;
 pub mod contact_sheet;
 pub mod facade;
 mod floor;
+pub mod foliage;
 pub mod fresnel;
 pub mod ground;
 pub mod materials;

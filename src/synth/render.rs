@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use super::atlas::GridShape;
 use super::conditions::SurfaceState;
 use super::facade::facade_sample;
+use super::foliage::{fleck_excess, LeafLight, NoiseQuantiles};
 use super::fresnel::WaterMirror;
 use super::ground::ground_sample;
 use super::materials::{Channel, Exposure, Family, MaterialId};
@@ -85,6 +86,16 @@ pub struct TraversalScene {
     sway: [f64; 3],
     /// Fresnel reflectance of still water.
     water_mirror: WaterMirror,
+    /// Quantiles of value noise, for leaf and sunfleck fractions.
+    quantiles: NoiseQuantiles,
+    /// The sun's direction.
+    sun_dir: [f64; 3],
+    /// g_b·DNI of the leaves: the warming of a leaf facing the beam, K.
+    leaf_beam: f32,
+    /// DNI·cos θ on horizontal ground, W/m².
+    beam_on_ground: f32,
+    /// a(1 − f_L)·g_f of each family's two channels: the sunfleck excess per W/m², K.
+    fleck_gain: Vec<(f32, f32)>,
 }
 
 /// A dynamic object for one frame.
@@ -299,7 +310,36 @@ impl TraversalScene {
                 .expect("material channel");
             field.kernels[i].back_sensitivity
         };
+        let leaf = resp(MaterialId::Leaf);
+        let kernel_of = |c: Channel| {
+            let i = world.atlas.channel_index.get(&c).expect("family channel");
+            &field.kernels[i]
+        };
+        let fleck_gain = Family::ALL
+            .iter()
+            .map(|f| {
+                let (a, b) = f.channels();
+                let g = |c: Channel| {
+                    let k = kernel_of(c);
+                    k.solar_gain * k.fast_gain
+                };
+                (g(a), g(b))
+            })
+            .collect();
         Self {
+            quantiles: NoiseQuantiles::new(),
+            sun_dir: sun.direction,
+            leaf_beam: if sun.is_up() {
+                leaf.solar_gain * leaf.dc_gain * sun.dni as f32
+            } else {
+                0.0
+            },
+            beam_on_ground: if sun.is_up() {
+                (sun.dni * sun.direction[2]) as f32
+            } else {
+                0.0
+            },
+            fleck_gain,
             snap,
             sample,
             sky,
@@ -674,6 +714,7 @@ pub fn render_radiance(
         scene,
         temps: &snap.temps,
         water: snap.water.as_deref(),
+        sun_fraction: &snap.sun_fraction,
         psi: &thermal.field.psi,
         view: &view,
         dyns: &dyns,
@@ -711,6 +752,7 @@ struct Ctx<'a> {
     scene: &'a TraversalScene,
     temps: &'a [f32],
     water: Option<&'a [f32]>,
+    sun_fraction: &'a [u8],
     psi: &'a [f32],
     view: &'a View,
     dyns: &'a [DynPrim],
@@ -893,6 +935,7 @@ impl Ctx<'_> {
         n: [f32; 3],
         fallback_open: bool,
         ground: Option<[f64; 2]>,
+        fleck: f32,
     ) -> f32 {
         let sky = &self.scene.sky;
         let atlas = &self.world.atlas;
@@ -912,6 +955,10 @@ impl Ctx<'_> {
                     _ => 0.0,
                 };
                 t += k * (unit32(s.tag) - 0.4) * 5.0;
+            }
+            if fleck != 0.0 {
+                let (ga, gb) = self.scene.fleck_gain[fam as usize];
+                t += fleck * (ga + (gb - ga) * mix);
             }
             let b = self.world.band.radiance(t);
             if w > PUDDLE_FILM {
@@ -951,6 +998,21 @@ impl Ctx<'_> {
             },
             None => (atlas.open_grid, 0.0, 0.0),
         };
+        let sc = self.scene;
+        let fleck = if sc.beam_on_ground > 0.0 && grid != atlas.open_grid {
+            let texel = atlas.grids[grid as usize].nearest_texel(fi, fj);
+            let frac = self.sun_fraction[texel] as f32 / 255.0;
+            fleck_excess(
+                &sc.quantiles,
+                self.world.town.texture_seed ^ sc.leaves,
+                [p[0], p[1]],
+                frac,
+                sc.beam_on_ground,
+                fpx.max(fpy),
+            )
+        } else {
+            0.0
+        };
         self.radiance_of(
             grid,
             fi,
@@ -960,7 +1022,39 @@ impl Ctx<'_> {
             [0.0, 0.0, 1.0],
             true,
             Some([p[0], p[1]]),
+            fleck,
         )
+    }
+
+    /// Radiance of the leaf a pixel sees in a crown or hedge texel (see [`super::foliage`]).
+    #[allow(clippy::too_many_arguments)]
+    fn leaves(
+        &self,
+        grid: u32,
+        fi: f64,
+        fj: f64,
+        p: [f64; 3],
+        depth: u8,
+        footprint: f64,
+        view3: [f32; 3],
+        n: [f32; 3],
+    ) -> f32 {
+        let sky = &self.scene.sky;
+        let g = &self.world.atlas.grids[grid as usize];
+        let fam = Family::Canopy;
+        let lookup = |mix: f32| g.lookup_wet(self.temps, self.psi, self.water, fi, fj, fam, mix);
+        let (Some((shaded, psi, w)), Some((mean, _, _))) = (lookup(0.0), lookup(1.0)) else {
+            return sky.air;
+        };
+        let sc = self.scene;
+        let light = LeafLight {
+            shaded,
+            mean,
+            beam: sc.leaf_beam,
+        };
+        let t = light.leaf(&sc.quantiles, sc.leaves, p, depth, sc.sun_dir, footprint);
+        let eps = wet_emissivity(fam.emissivity(1.0), w);
+        sky.surface(self.world.band.radiance(t), eps, 0.0, psi, view3, n)
     }
 
     fn object(
@@ -1049,7 +1143,10 @@ impl Ctx<'_> {
                     Surface::Trunk => Sample::plain(Family::Bark, 0.5),
                     Surface::Canopy(_) => Sample::plain(Family::Canopy, 0.5),
                 };
-                self.radiance_of(gi, fi, fj, &s, view3, n, false, None)
+                if matches!(prim.surface, Surface::Hedge) {
+                    return self.leaves(gi, fi, fj, p, 0, fu.max(fz), view3, n);
+                }
+                self.radiance_of(gi, fi, fj, &s, view3, n, false, None, 0.0)
             }
             Shape::Cylinder { c, z0, z1, .. } => {
                 let g = &world.atlas.grids[g0 as usize];
@@ -1071,7 +1168,7 @@ impl Ctx<'_> {
                         Sample::plain(Family::Bark, nn)
                     }
                 };
-                self.radiance_of(g0, fi, fj, &s, view3, n, false, None)
+                self.radiance_of(g0, fi, fj, &s, view3, n, false, None, 0.0)
             }
             Shape::Spheroid { c, a, b } => {
                 let g = &world.atlas.grids[g0 as usize];
@@ -1083,25 +1180,16 @@ impl Ctx<'_> {
                 let fj =
                     (el + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI * g.nv as f64 - 0.5;
                 let nn = [q[0] / ql, q[1] / ql, q[2] / ql];
-                // Clumps: sunlit outer leaves versus self-shaded ones; deeper hits are shaded.
-                let cl = noise3(
-                    self.scene.leaves ^ 0xc1,
-                    (p[0] / 0.35) as f32,
-                    (p[1] / 0.35) as f32,
-                    (p[2] / 0.35) as f32,
-                );
-                let depth = 1.0 - hit.face as f32 / 4.0;
-                let mix = ((cl * 2.2 - 0.6) * depth).clamp(0.0, 1.0);
-                let s = Sample::plain(Family::Canopy, mix);
-                self.radiance_of(
+                let footprint = t * inv / v.fx.min(v.fy);
+                self.leaves(
                     g0,
                     fi,
                     fj,
-                    &s,
+                    p,
+                    hit.face,
+                    footprint,
                     view3,
                     [nn[0] as f32, nn[1] as f32, nn[2] as f32],
-                    false,
-                    None,
                 )
             }
         }

@@ -253,6 +253,9 @@ pub struct ChannelKernel {
     pub convection: f64,
     /// Its emissivity.
     pub emissivity: f64,
+    /// Σ g[m] over the [`super::foliage::FLECK_DWELL_SAMPLES`] samples a sunfleck rests: the
+    /// temperature excess per W/m² of a sunfleck.
+    pub fast_gain: f32,
 }
 
 impl ChannelKernel {
@@ -395,8 +398,12 @@ pub fn channel_kernels(grid: &DayGrid, channels: &[Channel]) -> Vec<ChannelKerne
                     }
                 }
             };
+            let fast_gain = (0..super::foliage::FLECK_DWELL_SAMPLES as i64)
+                .map(|m| flux.lag(m))
+                .sum::<f64>() as f32;
             ChannelKernel {
                 channel,
+                fast_gain,
                 flux,
                 back_air,
                 back_const,
