@@ -470,3 +470,57 @@ fn select_style_scores_every_candidate_and_stores_the_best_as_the_default() {
         "{e}"
     );
 }
+
+#[test]
+fn several_query_sequences_split_into_the_single_query_studies() {
+    let dir = tempfile::tempdir().unwrap();
+    write_world(dir.path());
+    let o = [352_821.0, 4_025_524.0];
+    write_fixture(
+        dir.path(),
+        &drive("valley_night", [o[0] - 0.6, o[1] + 0.2], -900),
+    )
+    .unwrap();
+    let data = Dataset::open(dir.path()).unwrap();
+    let cache = dir.path().join("cache");
+    let source = || VocabularySource::Train(training(&data, &cache));
+    let study = |queries: &[&str]| {
+        Study::builder()
+            .dataset(&data)
+            .queries(queries.iter().copied())
+            .database(["valley_morning", "valley_afternoon"])
+            .preprocessors(["minmax", "clahe"])
+            .vocabulary(source())
+            .sample_m(1.0)
+            .threads(2)
+            .build()
+            .unwrap()
+            .run(&NoStudyProgress)
+            .unwrap()
+    };
+    let both = study(&["valley_evening", "valley_night"]);
+    assert_eq!(both.queries.len(), 2 * FRAMES);
+    assert_eq!(both.query_sequences().len(), 2);
+    for name in ["valley_evening", "valley_night"] {
+        let alone = study(&[name]);
+        let folder = alone.queries[0].sequence.clone();
+        let split = both.for_query_sequence(&folder).unwrap();
+        assert_eq!(split.queries, alone.queries);
+        assert_eq!(split.counts.queries, alone.counts.queries);
+        for (a, b) in split.rows.iter().zip(&alone.rows) {
+            assert_eq!(a.label, b.label);
+            assert_eq!(a.retrievals, b.retrievals, "{name} {}", a.label);
+            assert_eq!(a.radii, b.radii, "{name} {}", a.label);
+        }
+    }
+    assert!(both.for_query_sequence("no_such_sequence").is_none());
+    // The same sequence twice, or a query that is also in the database, is refused.
+    let twice = Study::builder()
+        .dataset(&data)
+        .queries(["valley_evening", "valley_evening"])
+        .database(["valley_morning"])
+        .preprocessors(["minmax"])
+        .vocabulary(source())
+        .build();
+    assert!(twice.is_err());
+}

@@ -42,7 +42,7 @@ use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::features::orb::OrbParams;
 use crate::preprocess::TranslatorOptions;
-use crate::synth::{write_sthereo, Progress, TimeOfDay, World, WorldParams};
+use crate::synth::{write_sthereo, Drive, Progress, TimeOfDay, World, WorldParams, MODEL_REVISION};
 use crate::vocabulary::TrainParams;
 
 /// The classical rows of the demo, in table order.
@@ -336,33 +336,47 @@ impl Demo {
     }
 }
 
-/// The text a world's cache folder is keyed by (see the module docs).
-pub fn world_key_text(params: &WorldParams, times: &[TimeOfDay], prefix: &str) -> String {
+/// The text a world's cache folder is keyed by (see the module docs): the crate version, the
+/// world model's revision ([`MODEL_REVISION`]), the prefix, the drives and the parameters.
+pub fn world_key_text<D: Into<Drive> + Copy>(
+    params: &WorldParams,
+    drives: &[D],
+    prefix: &str,
+) -> String {
     let params = serde_json::to_string(params).unwrap_or_default();
-    let times: Vec<String> = times.iter().map(|t| t.name()).collect();
+    let drives: Vec<String> = drives
+        .iter()
+        .map(|&d| serde_json::to_string(&d.into()).unwrap_or_default())
+        .collect();
     format!(
-        "thermal-vpr {}\nprefix {prefix}\ntimes {}\nparams {params}\n",
+        "thermal-vpr {} (world model {MODEL_REVISION})\nprefix {prefix}\ndrives {}\nparams {params}\n",
         env!("CARGO_PKG_VERSION"),
-        times.join(",")
+        drives.join(",")
     )
 }
 
 /// The folder `<cache>/<prefix>-<key>` of a world (see the module docs).
-pub fn world_dir(cache: &Path, params: &WorldParams, times: &[TimeOfDay], prefix: &str) -> PathBuf {
-    let key = XxHash3_64::oneshot(world_key_text(params, times, prefix).as_bytes());
+pub fn world_dir<D: Into<Drive> + Copy>(
+    cache: &Path,
+    params: &WorldParams,
+    drives: &[D],
+    prefix: &str,
+) -> PathBuf {
+    let key = XxHash3_64::oneshot(world_key_text(params, drives, prefix).as_bytes());
     cache.join(format!("{prefix}-{key:016x}"))
 }
 
-/// The folder of the world `params` driven at `times` (sequences `<prefix>_<time>`) in
+/// The folder of the world `params` on `drives` (sequences `<prefix>_<drive name>`) in
 /// `cache`, generated unless a complete one with the same key text is there (see the module
 /// docs); the flag says whether it was reused.
-pub fn cached_world(
+pub fn cached_world<D: Into<Drive> + Copy>(
     cache: &Path,
     params: &WorldParams,
-    times: &[TimeOfDay],
+    drives: &[D],
     prefix: &str,
     progress: &dyn DemoProgress,
 ) -> Result<(PathBuf, bool)> {
+    let times = drives;
     let dir = world_dir(cache, params, times, prefix);
     let text = world_key_text(params, times, prefix);
     let key_file = dir.join("key.txt");

@@ -4,7 +4,10 @@
 
 pub mod apce;
 pub mod canny;
+pub mod condition_grid;
 pub mod demo;
+#[cfg(feature = "plot")]
+pub mod heat_map;
 pub mod output;
 pub mod paper;
 #[cfg(feature = "plot")]

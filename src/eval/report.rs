@@ -294,6 +294,7 @@ mod tests {
                         queries_without_results: 1,
                     },
                     timings: RowTimings::default(),
+                    higher_is_better: true,
                     retrievals: vec![],
                 }
             })

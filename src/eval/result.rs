@@ -142,6 +142,8 @@ pub struct RowResult {
     pub features: FeatureCounts,
     /// Timings.
     pub timings: RowTimings,
+    /// Whether a higher BoW score is a better match (false under KL-type scoring).
+    pub higher_is_better: bool,
     /// Per query, its best database frames (at most the largest N), best first.
     pub retrievals: Vec<Vec<Retrieval>>,
 }
@@ -246,6 +248,83 @@ pub struct StudyResult {
 }
 
 impl StudyResult {
+    /// The names of the query sequences, in query order (one for a single-query study).
+    pub fn query_sequences(&self) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        for q in &self.queries {
+            if names.last() != Some(&q.sequence) {
+                names.push(q.sequence.clone());
+            }
+        }
+        names
+    }
+
+    /// The result restricted to the queries of sequence `name` (of a study over several
+    /// query sequences, [`StudyBuilder::queries`](super::StudyBuilder::queries)): each row's
+    /// recall@N and precision–recall recomputed over those queries with the ground truth of
+    /// the same radii, from the frames' positions; retrievals and query frames restricted
+    /// likewise. Feature counts, APCE and timings stay those of the whole run. `None` if no
+    /// query belongs to `name`.
+    pub fn for_query_sequence(&self, name: &str) -> Option<StudyResult> {
+        let keep: Vec<usize> = (0..self.queries.len())
+            .filter(|&i| self.queries[i].sequence == name)
+            .collect();
+        if keep.is_empty() {
+            return None;
+        }
+        let db: Vec<[f64; 2]> = self.database.iter().map(|f| [f.x, f.y]).collect();
+        let qs: Vec<[f64; 2]> = keep
+            .iter()
+            .map(|&i| [self.queries[i].x, self.queries[i].y])
+            .collect();
+        let gt = crate::dataset::GroundTruth::new(&db, &qs, &self.settings.radii_m).ok()?;
+        let mut out = self.clone();
+        out.settings.query = name.to_string();
+        out.queries = keep.iter().map(|&i| self.queries[i].clone()).collect();
+        out.counts.queries = keep.len();
+        out.counts.queries_without_positives = self
+            .settings
+            .radii_m
+            .iter()
+            .map(|&r| keep.len() - gt.queries_with_positives(r).unwrap_or(0))
+            .collect();
+        for row in &mut out.rows {
+            let retrievals: Vec<Vec<Retrieval>> =
+                keep.iter().map(|&i| row.retrievals[i].clone()).collect();
+            let ranked: Vec<Vec<usize>> = retrievals
+                .iter()
+                .map(|r| r.iter().map(|m| m.database_index).collect())
+                .collect();
+            row.radii = (0..self.settings.radii_m.len())
+                .map(|ri| {
+                    let positives: Vec<Vec<usize>> = (0..keep.len())
+                        .map(|q| gt.positives_at(ri, q).unwrap_or(&[]).to_vec())
+                        .collect();
+                    let top1: Vec<(f64, bool)> = retrievals
+                        .iter()
+                        .zip(&positives)
+                        .map(|(r, pos)| match r.first() {
+                            Some(m) => (m.score, pos.binary_search(&m.database_index).is_ok()),
+                            None => (f64::NAN, false),
+                        })
+                        .collect();
+                    let relevant = positives.iter().filter(|p| !p.is_empty()).count();
+                    RadiusResult {
+                        radius_m: self.settings.radii_m[ri],
+                        recall: super::recall::recall_at_n(
+                            &ranked,
+                            &positives,
+                            &self.settings.top_n,
+                        ),
+                        pr: super::pr::pr_curve(&top1, relevant, row.higher_is_better),
+                    }
+                })
+                .collect();
+            row.retrievals = retrievals;
+        }
+        Some(out)
+    }
+
     /// The row labelled `label`.
     pub fn row(&self, label: &str) -> Option<&RowResult> {
         self.rows.iter().find(|r| r.label == label)

@@ -225,6 +225,7 @@ pub fn describe_orb(name: &str, p: &OrbParams) -> String {
 pub struct StudyBuilder {
     dataset: Option<Dataset>,
     query: Option<String>,
+    extra_queries: Vec<String>,
     database: Vec<String>,
     row_texts: Vec<String>,
     rows: Vec<StudyRow>,
@@ -250,6 +251,23 @@ impl StudyBuilder {
     /// The query sequence's name (required).
     pub fn query(mut self, name: impl Into<String>) -> Self {
         self.query = Some(name.into());
+        self
+    }
+
+    /// Several query sequences instead of one (replacing [`query`](Self::query)): each is
+    /// sampled on its own and their frames are queried as one set, in the order given, so
+    /// that the database is indexed once; [`StudyResult::queries`] names each frame's
+    /// sequence, from which [`StudyResult::for_query_sequence`] splits the measures.
+    pub fn queries<I, S>(mut self, names: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        let mut names: Vec<String> = names.into_iter().map(Into::into).collect();
+        if !names.is_empty() {
+            self.query = Some(names.remove(0));
+        }
+        self.extra_queries = names;
         self
     }
 
@@ -386,19 +404,52 @@ impl StudyBuilder {
             }
         }
 
-        let query_full = dataset.sequence(&query_name)?;
+        let query_fulls = std::iter::once(&query_name)
+            .chain(&self.extra_queries)
+            .map(|n| dataset.sequence(n))
+            .collect::<Result<Vec<_>>>()?;
         let db_full = self
             .database
             .iter()
             .map(|n| dataset.sequence(n))
             .collect::<Result<Vec<_>>>()?;
-        if let Some(d) = db_full.iter().find(|d| d.root == query_full.root) {
-            return Err(Error::param(
-                "database",
-                format!("{} is both the query and a database sequence", d.name),
-            ));
+        for q in &query_fulls {
+            if let Some(d) = db_full.iter().find(|d| d.root == q.root) {
+                return Err(Error::param(
+                    "database",
+                    format!("{} is both a query and a database sequence", d.name),
+                ));
+            }
         }
-        let query = query_full.sample_by_distance(sample_m, self.sampling_rule)?;
+        for (i, q) in query_fulls.iter().enumerate() {
+            if query_fulls[..i].iter().any(|p| p.root == q.root) {
+                return Err(Error::param(
+                    "query",
+                    format!("{} is given twice as a query sequence", q.name),
+                ));
+            }
+        }
+        let sampled = query_fulls
+            .iter()
+            .map(|q| q.sample_by_distance(sample_m, self.sampling_rule))
+            .collect::<Result<Vec<_>>>()?;
+        let query_sequence_of: Vec<String> = sampled
+            .iter()
+            .flat_map(|q| std::iter::repeat_n(q.name.clone(), q.len()))
+            .collect();
+        let query_frames_before_sampling = query_fulls.iter().map(Sequence::len).sum();
+        let mut query = sampled[0].clone();
+        if sampled.len() > 1 {
+            query.name = sampled
+                .iter()
+                .map(|q| q.name.as_str())
+                .collect::<Vec<_>>()
+                .join("+");
+            query.frames = sampled
+                .iter()
+                .flat_map(|q| q.frames.iter().cloned())
+                .collect();
+        }
         let database = db_full
             .iter()
             .map(|s| s.sample_by_distance(sample_m, self.sampling_rule))
@@ -441,7 +492,8 @@ impl StudyBuilder {
                 &database.iter().map(|d| d.name.clone()).collect::<Vec<_>>(),
             ),
             dataset_root: dataset.root().to_path_buf(),
-            query_frames_before_sampling: query_full.len(),
+            query_frames_before_sampling,
+            query_sequence_of,
             database_frames_before_sampling: db_full.iter().map(Sequence::len).sum(),
             query,
             database,
@@ -475,6 +527,8 @@ fn spread<T: Clone>(items: Vec<T>, cap: usize) -> Vec<T> {
 pub struct Study {
     dataset_root: PathBuf,
     query: Sequence,
+    /// The sequence of each query frame.
+    query_sequence_of: Vec<String>,
     database: Vec<Sequence>,
     query_frames_before_sampling: usize,
     database_frames_before_sampling: usize,
@@ -742,7 +796,8 @@ impl Study {
                 .query
                 .frames
                 .iter()
-                .map(|f| info(f, &self.query.name))
+                .zip(&self.query_sequence_of)
+                .map(|(f, s)| info(f, s))
                 .collect(),
             database: db_refs
                 .iter()
@@ -1080,6 +1135,7 @@ impl Study {
             vocabulary: vocabulary_info,
             features,
             timings,
+            higher_is_better: higher,
             retrievals: results,
         })
     }

@@ -6,7 +6,8 @@
 //! normalised to 8 bits on its own ([`Rescale::MinMax`], the paper's AGC baseline) and
 //! downscaled with a Triangle filter. Cells are separated by 4-pixel black gutters. The frames
 //! are read through the project's own loader ([`Dataset`]), so any folder in the STheReO
-//! layout works.
+//! layout works. [`SheetParams::reference`] adds a last column of other frames (one per row,
+//! in order, normalised the same way): real frames of the camera, for comparison.
 
 use std::path::Path;
 
@@ -24,6 +25,8 @@ pub struct SheetParams {
     pub cell_width: u32,
     /// Share of the route skipped at each end, in [0, 0.5).
     pub skip: f64,
+    /// Frames of a last column, one per row (used in order, as many as there are rows).
+    pub reference: Vec<std::path::PathBuf>,
 }
 
 impl Default for SheetParams {
@@ -32,8 +35,36 @@ impl Default for SheetParams {
             places: 4,
             cell_width: 256,
             skip: 0.08,
+            reference: Vec::new(),
         }
     }
+}
+
+/// `n` frames spread evenly over the image files (`*.png`, `*.tif`, `*.tiff`) of `dir`, in
+/// file-name order.
+pub fn reference_frames(dir: &Path, n: usize) -> Result<Vec<std::path::PathBuf>> {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .is_some_and(|x| matches!(x.to_str(), Some("png" | "tif" | "tiff")))
+        })
+        .collect();
+    files.sort();
+    if files.len() < n.max(1) {
+        return Err(Error::param(
+            "reference",
+            format!(
+                "{} holds {} frames, {n} are needed",
+                dir.display(),
+                files.len()
+            ),
+        ));
+    }
+    Ok((0..n)
+        .map(|i| files[(2 * i + 1) * files.len() / (2 * n)].clone())
+        .collect())
 }
 
 const GUTTER: u32 = 4;
@@ -47,6 +78,16 @@ pub fn contact_sheet(dir: &Path, names: &[String], params: &SheetParams) -> Resu
         return Err(Error::param(
             "params",
             format!("{params:?}: need places ≥ 1, cell_width ≥ 8, skip in [0, 0.5)"),
+        ));
+    }
+    if !params.reference.is_empty() && params.reference.len() < params.places {
+        return Err(Error::param(
+            "reference",
+            format!(
+                "{} reference frames for {} rows",
+                params.reference.len(),
+                params.places
+            ),
         ));
     }
     let data = Dataset::open(dir)?;
@@ -90,20 +131,25 @@ pub fn contact_sheet(dir: &Path, names: &[String], params: &SheetParams) -> Resu
                     da.total_cmp(&db)
                 })
                 .unwrap();
-            let g = Rescale::MinMax.apply(&s.frames[j].load()?)?;
-            let h = ((params.cell_width as u64 * g.height() as u64) / g.width().max(1) as u64)
-                .max(1) as u32;
-            row.push(image::imageops::resize(
-                &g,
-                params.cell_width,
-                h,
-                image::imageops::FilterType::Triangle,
-            ));
+            row.push(cell(&s.frames[j].load()?, params.cell_width)?);
+        }
+        if let Some(path) = params.reference.get(r) {
+            let frame = crate::frame::ThermalFrame::load(path)?;
+            let c = cell(&frame, params.cell_width)?;
+            // The reference keeps the row's height (cropped or padded at the bottom).
+            let h = row[0].height();
+            let mut fitted = GrayImage::new(params.cell_width, h);
+            for (x, y, p) in c.enumerate_pixels() {
+                if y < h {
+                    fitted.put_pixel(x, y, *p);
+                }
+            }
+            row.push(fitted);
         }
         cells.push(row);
     }
     let cell_h = cells[0][0].height();
-    let (cols, rows) = (names.len() as u32, params.places as u32);
+    let (cols, rows) = (cells[0].len() as u32, params.places as u32);
     let mut sheet = GrayImage::new(
         cols * params.cell_width + (cols - 1) * GUTTER,
         rows * cell_h + (rows - 1) * GUTTER,
@@ -122,6 +168,18 @@ pub fn contact_sheet(dir: &Path, names: &[String], params: &SheetParams) -> Resu
         }
     }
     Ok(sheet)
+}
+
+/// One cell: min–max to 8 bits, resized to `width` (aspect kept).
+fn cell(frame: &crate::frame::ThermalFrame, width: u32) -> Result<GrayImage> {
+    let g = Rescale::MinMax.apply(frame)?;
+    let h = ((width as u64 * g.height() as u64) / g.width().max(1) as u64).max(1) as u32;
+    Ok(image::imageops::resize(
+        &g,
+        width,
+        h,
+        image::imageops::FilterType::Triangle,
+    ))
 }
 
 #[cfg(test)]

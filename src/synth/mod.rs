@@ -61,6 +61,10 @@ pub mod traversal;
 pub mod weather;
 pub mod world;
 
+/// The revision of the world model: raised whenever the same parameters render different
+/// frames (new physics), so that caches keyed by the parameters are not reused across it.
+pub const MODEL_REVISION: u32 = 2;
+
 pub use climate::{Climate, ClimateName};
 pub use conditions::{Drive, SkyState, SurfaceState};
 pub use params::{CameraParams, TimeOfDay, WorldParams};

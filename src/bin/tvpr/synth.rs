@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use thermal_vpr::synth::conditions::parse_drives;
-use thermal_vpr::synth::contact_sheet::{contact_sheet, SheetParams};
+use thermal_vpr::synth::contact_sheet::{contact_sheet, reference_frames, SheetParams};
 use thermal_vpr::synth::{
     write_sthereo, Climate, ClimateName, Drive, Progress, World, WorldParams,
 };
@@ -76,6 +76,10 @@ pub struct SynthArgs {
     /// With --contact-sheet: do not generate, read the sequences already in --out.
     #[arg(long, requires = "contact_sheet")]
     pub sheet_only: bool,
+    /// With --contact-sheet: a last column of frames from this folder (one per row, spread
+    /// over its files), e.g. real frames of the camera.
+    #[arg(long, requires = "contact_sheet")]
+    pub sheet_reference: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -154,15 +158,23 @@ pub fn run(args: &SynthArgs) -> thermal_vpr::Result<()> {
             .iter()
             .map(|t| format!("{}_{}", args.prefix, t.name()))
             .collect();
-        let sheet = contact_sheet(&args.out, &names, &SheetParams::default())?;
+        let mut sheet_params = SheetParams::default();
+        if let Some(dir) = &args.sheet_reference {
+            sheet_params.reference = reference_frames(dir, sheet_params.places)?;
+        }
+        let sheet = contact_sheet(&args.out, &names, &sheet_params)?;
         thermal_vpr::frame::save_gray_png(&sheet, path)?;
         if !args.quiet {
             eprintln!(
-                "contact sheet {} ({}x{}): rows = places, columns = {}",
+                "contact sheet {} ({}x{}): rows = places, columns = {}{}",
                 path.display(),
                 sheet.width(),
                 sheet.height(),
-                names.join(", ")
+                names.join(", "),
+                args.sheet_reference
+                    .as_ref()
+                    .map(|d| format!(", frames of {}", d.display()))
+                    .unwrap_or_default()
             );
         }
     }

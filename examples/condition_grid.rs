@@ -1,0 +1,103 @@
+//! The condition study of issue 14 (its grid is fixed in `thermal_vpr::eval::condition_grid`):
+//! place recognition on the synthetic town with queries on a third day at six hours, clear or
+//! overcast, in two climates, plus fog, wet after rain and dew at 23:00 in late August; and
+//! the STheReO cell (the valley in late August, 23:15 queries against 08:30 + 18:00) beside
+//! afternoon → morning on the same world.
+//!
+//! ```text
+//! cargo run --release --example condition_grid -- [--out data/condition-grid] [--cache .cache/grid] [--reduced]
+//! ```
+//!
+//! Writes `grid.md`, `grid.json`, `heatmap.png`, `sthereo-cell.md` and `sthereo-cell.json`
+//! into `--out`. Worlds and vocabularies are cached in `--cache`. `--reduced` runs the same
+//! grid on tiny worlds (a check of the machinery, not a result).
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use thermal_vpr::eval::condition_grid::{render_grid_markdown, run_grid, GridConfig};
+use thermal_vpr::eval::demo::DemoProgress;
+use thermal_vpr::eval::{StudyEvent, StudyProgress};
+use thermal_vpr::synth::Progress;
+
+struct Log {
+    start: Instant,
+    last: AtomicU64,
+}
+
+impl StudyProgress for Log {
+    fn report(&self, e: &StudyEvent<'_>) {
+        if e.done == e.total {
+            eprintln!(
+                "[{:6.0} s] {} {} ({} units)",
+                self.start.elapsed().as_secs_f64(),
+                e.row.unwrap_or("-"),
+                e.stage.name(),
+                e.total
+            );
+        }
+    }
+}
+
+impl DemoProgress for Log {
+    fn world(&self, prefix: &str, p: Progress) {
+        match p {
+            Progress::Stage(s) => eprintln!(
+                "[{:6.0} s] {prefix}: {s}",
+                self.start.elapsed().as_secs_f64()
+            ),
+            Progress::Sequence { name, frames } => eprintln!(
+                "[{:6.0} s] {prefix}: {name} ({frames} frames)",
+                self.start.elapsed().as_secs_f64()
+            ),
+            Progress::Frame => {
+                self.last.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+}
+
+fn main() -> thermal_vpr::Result<()> {
+    let mut out = PathBuf::from("data/condition-grid");
+    let mut cache = PathBuf::from(".cache/grid");
+    let mut reduced = false;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--out" => out = args.next().map(PathBuf::from).unwrap_or(out),
+            "--cache" => cache = args.next().map(PathBuf::from).unwrap_or(cache),
+            "--reduced" => reduced = true,
+            other => {
+                eprintln!("unknown argument {other:?}; see the example's doc comment");
+                std::process::exit(2);
+            }
+        }
+    }
+    let config = if reduced {
+        GridConfig::reduced(&cache)
+    } else {
+        GridConfig::standard(&cache)
+    };
+    std::fs::create_dir_all(&out).map_err(|e| thermal_vpr::Error::io(&out, e))?;
+    let log = Log {
+        start: Instant::now(),
+        last: AtomicU64::new(0),
+    };
+    let grid = run_grid(&config, &log)?;
+    let md = render_grid_markdown(&grid);
+    print!("{md}");
+    let json = serde_json::to_string_pretty(&grid)
+        .map_err(|e| thermal_vpr::Error::format("grid.json", e.to_string()))?;
+    thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.md"), md.as_bytes())?;
+    thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.json"), json.as_bytes())?;
+    thermal_vpr::eval::heat_map::write_heat_map(&grid, &out.join("heatmap.png"))?;
+    eprintln!(
+        "grid: {} cells in {:.0} s; {} frames rendered; wrote {}",
+        grid.cells.len(),
+        log.start.elapsed().as_secs_f64(),
+        log.last.load(Ordering::Relaxed),
+        out.display()
+    );
+    Ok(())
+}
