@@ -340,3 +340,76 @@ fn invalid_parameters_are_errors() {
         .render_frame(&thermal, &s, &sensor, &tm, tm.frames.len())
         .is_err());
 }
+
+#[test]
+fn the_day_s_conditions_change_the_sky_the_air_and_the_water_as_the_physics_says() {
+    use thermal_vpr::synth::{Climate, ClimateName, Drive, SkyState, SurfaceState};
+    let mut p = tiny(9);
+    p.climate = Climate::named(ClimateName::SthereoAugust);
+    let world = World::generate(&p).unwrap();
+    let night = |sky, surface| {
+        Drive::new(3, TimeOfDay::Custom(23.0))
+            .with_sky(sky)
+            .with_surface(surface)
+    };
+    let clear = night(SkyState::Clear, SurfaceState::Natural);
+    let overcast = night(SkyState::Overcast { base_m: 500.0 }, SurfaceState::Natural);
+    let fog = night(
+        SkyState::Fog {
+            visibility_m: 200.0,
+        },
+        SurfaceState::Natural,
+    );
+    let wet = night(
+        SkyState::Clear,
+        SurfaceState::WetAfterRain { end_hour: 21.0 },
+    );
+    let dry = night(SkyState::Clear, SurfaceState::Dry);
+    let dawn = Drive::new(3, TimeOfDay::Custom(5.0));
+    let drives = [clear, overcast, fog, wet, dry, dawn];
+    let thermal = world.thermal(&drives).unwrap();
+    // Frames of one traversal under each sky: the same poses.
+    let trav = world.traversal(clear, 0);
+    let frame = |d: Drive| {
+        let scene = world.scene(&thermal, d, &trav).unwrap();
+        world
+            .render_frame(&thermal, &scene, &world.sensor(&trav), &trav, 3)
+            .unwrap()
+    };
+    let c = &world.params.camera;
+    let w = c.width as usize;
+    let top_row_mean =
+        |f: &ThermalFrame| f.counts()[w..2 * w].iter().map(|&v| v as f64).sum::<f64>() / w as f64;
+    let (fc, fo, ff) = (frame(clear), frame(overcast), frame(fog));
+    // The overcast and the fog hide the cold sky at the top of the frame.
+    assert!(
+        top_row_mean(&fo) > top_row_mean(&fc) + 100.0,
+        "overcast {} clear {}",
+        top_row_mean(&fo),
+        top_row_mean(&fc)
+    );
+    assert!(top_row_mean(&ff) > top_row_mean(&fc) + 100.0);
+    // Water: after the shower most surfaces are wet; before dawn dew has formed somewhere;
+    // the dry counterfactual has none.
+    let share = |d: Drive| {
+        thermal
+            .snapshot(&d)
+            .unwrap()
+            .water
+            .as_ref()
+            .map_or(0.0, |v| {
+                v.iter().filter(|&&x| x > 0.01).count() as f64 / v.len() as f64
+            })
+    };
+    assert!(share(wet) > 0.3, "wet {}", share(wet));
+    assert!(share(dawn) > 0.0, "no dew before dawn");
+    assert!(thermal.snapshot(&dry).unwrap().water.is_none());
+    // Fog and rain saturate the air.
+    let air = |d: Drive| thermal.snapshot(&d).unwrap().air;
+    let rh = |d: Drive| {
+        let a = air(d);
+        a.vapour_hpa / thermal_vpr::synth::moisture::saturation_vapour_pressure(a.air_c())
+    };
+    assert!((rh(fog) - 1.0).abs() < 1e-9);
+    assert!(rh(clear) < 0.95);
+}
