@@ -14,6 +14,8 @@
 //! - [`sample_by_distance`] keeps one frame per N metres of travel (the paper: 2 m).
 //! - [`GroundTruth`] gives, for each query, the database frames within R metres (default 25,
 //!   10 and 5 m) and the nearest one, with a kiddo k-d tree.
+//! - [`SensorStats`] measures a camera's noise on any ordered run of raw frames (temporal σ,
+//!   static pattern σ, column σ, frame range; [`sensor_stats`]).
 //! - [`fixture`] writes tiny sequences for tests.
 //!
 //! Units: positions in metres, angles in radians in memory (degrees in pose files), times in
@@ -41,6 +43,7 @@ pub mod intrinsics;
 pub mod pose;
 pub mod pose_file;
 pub mod sampling;
+pub mod sensor_stats;
 pub mod sequence;
 pub mod sthereo;
 mod table;
@@ -51,4 +54,5 @@ pub use intrinsics::CameraIntrinsics;
 pub use pose::{Pose, PoseTrack, TimedPose};
 pub use pose_file::{read_pose_file, PoseFile};
 pub use sampling::{sample_by_distance, SamplingRule};
+pub use sensor_stats::SensorStats;
 pub use sequence::{FrameRef, Layout, LoadOptions, LoadReport, Sequence, ThermalCamera};
