@@ -14,6 +14,7 @@ mod preprocess;
 mod query;
 #[cfg(feature = "onnx")]
 mod select_style;
+mod sensor_stats;
 mod synth;
 mod vocab;
 
@@ -55,6 +56,9 @@ enum Command {
     SelectStyle(select_style::Args),
     /// Generate a synthetic thermal world and write it in the STheReO layout.
     Synth(synth::SynthArgs),
+    /// Measure a camera's noise on a folder of raw frames: temporal σ, static-pattern σ,
+    /// column σ and frame range.
+    SensorStats(sensor_stats::Args),
 }
 
 fn main() -> ExitCode {
@@ -72,6 +76,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "onnx")]
         Command::SelectStyle(args) => select_style::run(&args),
         Command::Synth(args) => synth::run(&args),
+        Command::SensorStats(args) => sensor_stats::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
