@@ -15,9 +15,10 @@
 //!    median over frames of `m_i` and of `M_i` (for an even n, the mean of the two middle
 //!    values).
 //! 2. **Sky region.** The pixels whose count is ≤ `m_i + 0.3·(M_i − m_i)` in *every* frame
-//!    (the lowest 30 % of each frame's range; in a driving sequence, the sky), and at least 3
-//!    pixels from every border (so that their 7×7 window lies in the frame). No such pixel:
-//!    [`Error::Empty`].
+//!    (the lowest 30 % of each frame's range; in a driving sequence, the sky), kept where
+//!    their whole 7×7 window is such a pixel and lies in the frame (an erosion by 3 pixels:
+//!    the median of step 4 then never reaches across the sky line, whose edge would read as
+//!    a row or column pattern). No such pixel: [`Error::Empty`].
 //! 3. **Temporal σ.** For each consecutive pair, the differences `d = f_{i+1} − f_i` over the
 //!    sky pixels (integers). Their robust σ ([`robust_sigma_of_integers`]): the median m and
 //!    the MAD taken on the piecewise-linear CDF that spreads each integer k uniformly over
@@ -35,15 +36,19 @@
 //!    (`1.4826·MAD`, exact sample median) of R over the sky pixels.
 //! 5. **Column σ.** In each column u with at least 16 sky pixels, its sky pixels in row order
 //!    are split into a top half A and a bottom half B (⌊n_u/2⌋ each, the middle one dropped
-//!    for an odd count); `a_u`, `b_u` = the medians of R over each half. The column pattern is
-//!    common to both halves, the per-pixel pattern independent between them, so with
-//!    `s_u = (a_u + b_u)/2` and `e_u = (a_u − b_u)/2`, the column σ is
+//!    for an odd count); `a_u`, `b_u` = the means of R over each half (a median responds to
+//!    the line's level by less than 1 when the half holds a fixed, skewed sample of the other
+//!    lines' pattern). The column pattern is common to both halves, the per-pixel pattern
+//!    independent between them, so with `s_u = (a_u + b_u)/2` and `e_u = (a_u − b_u)/2`, the
+//!    column σ is
 //!    `√max(0, σ_r(s)² − σ_r(e)²)`, σ_r the robust σ (1.4826·MAD) over the columns: the
 //!    spread of the per-column level of the static pattern with the per-pixel pattern's share
 //!    of it (σ_p²/n_u) taken out. Fewer than 8 such columns: [`Error::Empty`]. Since R is
 //!    taken against a 7×7 median, only the column-to-column part of a column pattern shows
 //!    (for independent column offsets of σ_c it reads ≈ 0.93·σ_c); what varies smoothly
 //!    across columns is left out with the scene.
+//! 6. **Row σ.** The same with rows for columns: in each row with at least 16 sky pixels, its
+//!    left and right halves (in column order). Fewer than 8 such rows: [`Error::Empty`].
 //!
 //! The reference's temporal σ "≈ 2.1 counts" is, to the digit, the plain MAD estimate for a
 //! MAD of exactly 2 counts (1.4826·2/√2 = 2.097); step 3 does not round to those steps.
@@ -64,10 +69,10 @@ pub const SKY_FRACTION: f64 = 0.3;
 pub const MEDIAN_WINDOW: usize = 7;
 /// The number of frames the static pattern is averaged over.
 pub const STATIC_FRAMES: usize = 20;
-/// The fewest sky pixels a column needs to count towards the column σ.
-pub const MIN_COLUMN_PIXELS: usize = 16;
-/// The fewest such columns the column σ needs.
-pub const MIN_COLUMNS: usize = 8;
+/// The fewest sky pixels a column (a row) needs to count towards the column (row) σ.
+pub const MIN_LINE_PIXELS: usize = 16;
+/// The fewest such columns (rows) the column (row) σ needs.
+pub const MIN_LINES: usize = 8;
 
 /// The noise figures of a sequence of frames (see the module documentation for how each is
 /// measured). Counts are the frames' own units.
@@ -79,8 +84,8 @@ pub struct SensorStats {
     pub width: u32,
     /// Frame height, pixels.
     pub height: u32,
-    /// Pixels in the sky region (within the lowest 30 % of the range in every frame, 3 px
-    /// from the borders).
+    /// Pixels in the sky region (within the lowest 30 % of the range in every frame, with
+    /// their whole 7×7 window).
     pub sky_pixels: usize,
     /// Temporal noise σ, counts.
     pub temporal_sigma: f64,
@@ -92,6 +97,10 @@ pub struct SensorStats {
     pub column_sigma: f64,
     /// Columns the column σ was measured on.
     pub columns: usize,
+    /// Row pattern σ, counts.
+    pub row_sigma: f64,
+    /// Rows the row σ was measured on.
+    pub rows: usize,
     /// Median over frames of the frame minimum, counts.
     pub range_min: f64,
     /// Median over frames of the frame maximum, counts.
@@ -337,6 +346,34 @@ fn static_indices(n: usize) -> Vec<usize> {
     v
 }
 
+/// The pixels of `mask` (`w × h`) whose whole (2r + 1)² window lies in `mask` and in the
+/// frame (a separable erosion: a horizontal run of 2r + 1, then a vertical one).
+fn erode(mask: &[bool], w: usize, h: usize, r: usize) -> Vec<bool> {
+    let n = 2 * r + 1;
+    let mut across = vec![false; w * h];
+    for v in 0..h {
+        let row = &mask[v * w..(v + 1) * w];
+        let mut run = 0;
+        for (u, &m) in row.iter().enumerate() {
+            run = if m { run + 1 } else { 0 };
+            if run >= n {
+                across[v * w + u - r] = true;
+            }
+        }
+    }
+    let mut out = vec![false; w * h];
+    for u in 0..w {
+        let mut run = 0;
+        for v in 0..h {
+            run = if across[v * w + u] { run + 1 } else { 0 };
+            if run >= n {
+                out[(v - r) * w + u] = true;
+            }
+        }
+    }
+    out
+}
+
 /// The 7×7 median residual `f − median` at each pixel of `sky` (interior pixels).
 fn median_residuals(frame: &ThermalFrame, sky: &[u32]) -> Vec<f64> {
     let w = frame.width() as usize;
@@ -375,29 +412,28 @@ fn pair_sigma(a: &ThermalFrame, b: &ThermalFrame, sky: &[u32]) -> f64 {
     robust_sigma_of_integers(&hist).unwrap_or(0.0) / std::f64::consts::SQRT_2
 }
 
-/// The column σ of the static pattern `resid` (one value per sky pixel, in `sky` order, which
-/// is row-major). `None` if fewer than [`MIN_COLUMNS`] columns qualify.
-fn column_sigma(width: usize, sky: &[u32], resid: &[f64]) -> Option<(f64, usize)> {
-    let mut per_col: Vec<Vec<f64>> = vec![Vec::new(); width];
-    for (&p, &r) in sky.iter().zip(resid) {
-        per_col[p as usize % width].push(r);
-    }
+/// The σ of a pattern common to each group of values (the sky pixels of one column or one
+/// row, in order) with what is independent between the group's two halves taken out (module
+/// documentation, step 5). `None` if fewer than [`MIN_LINES`] groups have at least
+/// [`MIN_LINE_PIXELS`] values.
+fn halves_sigma(groups: &mut [Vec<f64>]) -> Option<(f64, usize)> {
     let (mut s, mut e) = (Vec::new(), Vec::new());
-    for col in per_col.iter_mut().filter(|c| c.len() >= MIN_COLUMN_PIXELS) {
-        let half = col.len() / 2;
-        let odd = col.len() % 2;
-        let (top, rest) = col.split_at_mut(half);
-        let bottom = &mut rest[odd..];
-        let (a, b) = (median(top), median(bottom));
+    for g in groups.iter_mut().filter(|g| g.len() >= MIN_LINE_PIXELS) {
+        let half = g.len() / 2;
+        let odd = g.len() % 2;
+        let (first, rest) = g.split_at_mut(half);
+        let second = &mut rest[odd..];
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (a, b) = (mean(first), mean(second));
         s.push(0.5 * (a + b));
         e.push(0.5 * (a - b));
     }
-    if s.len() < MIN_COLUMNS {
+    if s.len() < MIN_LINES {
         return None;
     }
-    let columns = s.len();
+    let lines = s.len();
     let (ss, se) = (robust_sigma(&mut s), robust_sigma(&mut e));
-    Some(((ss * ss - se * se).max(0.0).sqrt(), columns))
+    Some(((ss * ss - se * se).max(0.0).sqrt(), lines))
 }
 
 fn measure(
@@ -434,9 +470,9 @@ fn measure(
     }
     drop(first);
     let r = MEDIAN_WINDOW / 2;
-    let sky: Vec<u32> = (r..hu - r)
-        .flat_map(|v| (r..wu - r).map(move |u| v * wu + u))
-        .filter(|&p| sky_mask[p])
+    let core = erode(&sky_mask, wu, hu, r);
+    let sky: Vec<u32> = (0..wu * hu)
+        .filter(|&p| core[p])
         .map(|p| p as u32)
         .collect();
     if sky.is_empty() {
@@ -470,13 +506,23 @@ fn measure(
     let k = chosen.len() as f64;
     let resid: Vec<f64> = resid_sum.iter().map(|s| s / k).collect();
     let static_sigma = robust_sigma(&mut resid.clone());
-    let (column_sigma, columns) = column_sigma(wu, &sky, &resid).ok_or_else(|| {
+    // Group the static pattern by column and by row (`sky` is row-major, so each group is in
+    // order along its line).
+    let mut by_column: Vec<Vec<f64>> = vec![Vec::new(); wu];
+    let mut by_row: Vec<Vec<f64>> = vec![Vec::new(); hu];
+    for (&p, &r) in sky.iter().zip(&resid) {
+        by_column[p as usize % wu].push(r);
+        by_row[p as usize / wu].push(r);
+    }
+    let too_few = |line: &str| {
         Error::Empty(format!(
-            "the sky region ({} pixels) has fewer than {MIN_COLUMNS} columns with at least \
-             {MIN_COLUMN_PIXELS} pixels: no column pattern to measure",
+            "the sky region ({} pixels) has fewer than {MIN_LINES} {line}s with at least \
+             {MIN_LINE_PIXELS} pixels: no {line} pattern to measure",
             sky.len()
         ))
-    })?;
+    };
+    let (column_sigma, columns) = halves_sigma(&mut by_column).ok_or_else(|| too_few("column"))?;
+    let (row_sigma, rows) = halves_sigma(&mut by_row).ok_or_else(|| too_few("row"))?;
     Ok(SensorStats {
         frames: n,
         width: w,
@@ -487,6 +533,8 @@ fn measure(
         static_frames: chosen.len(),
         column_sigma,
         columns,
+        row_sigma,
+        rows,
         range_min: median(&mut mins),
         range_max: median(&mut maxs),
     })
@@ -508,7 +556,30 @@ mod tests {
         frames: usize,
         pixel: f64,
         column: f64,
+        row: f64,
         temporal: f64,
+    }
+
+    /// The column and row offsets `frames(spec, seed)` draws.
+    fn lines(spec: &Spec, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut rng = Rng::new(seed, 1);
+        for _ in 0..spec.width * spec.height {
+            rng.normal();
+        }
+        let column = (0..spec.width)
+            .map(|_| spec.column * rng.normal())
+            .collect();
+        let row = (0..spec.height).map(|_| spec.row * rng.normal()).collect();
+        (column, row)
+    }
+
+    /// The robust σ of `x[i] − mean(x[i−3..=i+3])` over `range`: a line pattern as it shows
+    /// against a 7×7 median that the per-pixel pattern dominates.
+    fn high_passed(x: &[f64], range: std::ops::Range<usize>) -> f64 {
+        let mut v: Vec<f64> = range
+            .map(|i| x[i] - x[i - 3..=i + 3].iter().sum::<f64>() / 7.0)
+            .collect();
+        robust_sigma(&mut v)
     }
 
     fn frames(spec: &Spec, seed: u64) -> Vec<ThermalFrame> {
@@ -516,6 +587,7 @@ mod tests {
         let mut rng = Rng::new(seed, 1);
         let pixel: Vec<f64> = (0..w * h).map(|_| spec.pixel * rng.normal()).collect();
         let column: Vec<f64> = (0..w).map(|_| spec.column * rng.normal()).collect();
+        let row: Vec<f64> = (0..h).map(|_| spec.row * rng.normal()).collect();
         (0..spec.frames)
             .map(|i| {
                 let jump = if i >= spec.frames / 2 { 7.0 } else { 0.0 };
@@ -523,11 +595,16 @@ mod tests {
                     .map(|p| {
                         let (u, v) = (p % w, p / w);
                         let scene = if v < spec.sky_rows {
-                            1000.0 + 2.0 * v as f64
+                            1000.0 + 0.5 * v as f64
                         } else {
                             4000.0 + 50.0 * ((u + 3 * i) % 7) as f64
                         };
-                        let c = scene + jump + pixel[p] + column[u] + spec.temporal * rng.normal();
+                        let c = scene
+                            + jump
+                            + pixel[p]
+                            + column[u]
+                            + row[v]
+                            + spec.temporal * rng.normal();
                         c.round().clamp(0.0, 16383.0) as u16
                     })
                     .collect();
@@ -544,6 +621,7 @@ mod tests {
             frames: 40,
             pixel: 0.0,
             column: 0.0,
+            row: 0.0,
             temporal: 0.0,
         }
     }
@@ -595,34 +673,60 @@ mod tests {
         );
         assert_eq!(s.static_frames, 20);
         assert_eq!(s.frames, 40);
-        // Rows 3..50 of the sky (the top 3 rows are border) and columns 3..157.
-        assert_eq!(s.sky_pixels, 47 * 154);
+        // Rows 3..47 of the sky (the top 3 rows are border, the last 3 border the warm
+        // scene) and columns 3..157.
+        assert_eq!(s.sky_pixels, 44 * 154);
         // A pattern without columns has no column σ, though the pixels are noisy.
         assert!(s.column_sigma < 0.15 * 6.0, "{}", s.column_sigma);
     }
 
     #[test]
-    fn column_sigma_takes_the_pixel_pattern_out() {
-        // Strong per-pixel pattern, few sky rows: a plain per-column median would read
-        // √(5.6² + (20·1.25/√44)²) ≈ 6.7 with σ_c = 6 and 4.6 with no column pattern.
-        for (column, want) in [(6.0, 0.926 * 6.0), (0.0, 0.0)] {
-            let f = frames(
-                &Spec {
-                    pixel: 20.0,
-                    column,
-                    temporal: 1.5,
-                    sky_rows: 47,
-                    ..spec()
-                },
-                7,
-            );
-            let s = SensorStats::of_frames(&f).unwrap();
+    fn column_and_row_sigma_take_the_pixel_pattern_out() {
+        // A strong per-pixel pattern (σ 20): a plain per-column mean over the 44 sky rows would
+        // carry 20/√44 ≈ 3.0 of it, a plain per-row mean over 154 columns 1.6. Compared with the
+        // line pattern actually drawn, as it shows against the 7×7 median (`high_passed`).
+        let wide = |column: f64| Spec {
+            width: 640,
+            pixel: 20.0,
+            column,
+            temporal: 1.5,
+            frames: 24,
+            ..spec()
+        };
+        let tall = |row: f64| Spec {
+            width: 160,
+            height: 640,
+            sky_rows: 590,
+            pixel: 20.0,
+            column: 6.0,
+            row,
+            temporal: 1.5,
+            frames: 24,
+            ..spec()
+        };
+        for seed in 0..3 {
+            let sp = wide(6.0);
+            let s = SensorStats::of_frames(&frames(&sp, seed)).unwrap();
+            let want = high_passed(&lines(&sp, seed).0, 3..637);
             assert!(
-                (s.column_sigma - want).abs() < 0.6 + 0.08 * want,
-                "σ_c {column}: measured {} want {want}",
+                within(s.column_sigma, want, 0.12),
+                "{} vs {want}",
                 s.column_sigma
             );
-            assert_eq!(s.columns, 154);
+            assert_eq!((s.columns, s.rows), (634, 44));
+            let s = SensorStats::of_frames(&frames(&wide(0.0), seed)).unwrap();
+            assert!(
+                s.column_sigma < 1.5,
+                "no column pattern: {}",
+                s.column_sigma
+            );
+            let sp = tall(5.0);
+            let s = SensorStats::of_frames(&frames(&sp, seed)).unwrap();
+            let want = high_passed(&lines(&sp, seed).1, 3..587);
+            assert!(within(s.row_sigma, want, 0.12), "{} vs {want}", s.row_sigma);
+            assert_eq!((s.columns, s.rows), (154, 584));
+            let s = SensorStats::of_frames(&frames(&tall(0.0), seed)).unwrap();
+            assert!(s.row_sigma < 1.0, "no row pattern: {}", s.row_sigma);
         }
     }
 
@@ -713,7 +817,7 @@ mod tests {
                     .iter()
                     .enumerate()
                     .map(|(p, &c)| {
-                        if (10..12).contains(&(p % 160)) {
+                        if (10..19).contains(&(p % 160)) {
                             c
                         } else {
                             c.max(4000)

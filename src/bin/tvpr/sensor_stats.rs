@@ -1,5 +1,5 @@
 //! `tvpr sensor-stats DIR [--json] [--frames N]`: a camera's noise measured on a folder of
-//! raw frames (temporal σ, static-pattern σ, column σ, frame range; see
+//! raw frames (temporal σ, static-pattern σ, column and row σ, frame range; see
 //! `thermal_vpr::dataset::sensor_stats` for how each is measured).
 
 use std::path::PathBuf;
@@ -60,6 +60,7 @@ pub fn run(args: &Args) -> Result<()> {
         "  {:<22} {:>9.2}   ({} columns)",
         "column σ", s.column_sigma, s.columns
     );
+    println!("  {:<22} {:>9.2}   ({} rows)", "row σ", s.row_sigma, s.rows);
     println!("  {:<22} {:>9.1}", "frame min (median)", s.range_min);
     println!("  {:<22} {:>9.1}", "frame max (median)", s.range_max);
     Ok(())
