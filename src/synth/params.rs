@@ -274,7 +274,7 @@ impl WorldParams {
                 "latitude must be within ±66° and the day in 1..=366",
             ));
         }
-        Ok(())
+        self.sensor.validate()
     }
 }
 

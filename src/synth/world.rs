@@ -10,7 +10,7 @@ use super::radiance::{BandTable, Radiometry};
 use super::raycast::Accel;
 use super::render::{render_radiance, TraversalScene};
 use super::scene::{generate, Town};
-use super::sensor::Sensor;
+use super::sensor::{Sensor, SensorSetup};
 use super::thermal::{sample_index, DayGrid};
 use super::traversal::{plan, Path, Traversal};
 
@@ -111,18 +111,22 @@ impl World {
         )
     }
 
-    /// The sensor of a traversal.
+    /// The sensor of a traversal: the world's camera (its static pattern seeded by the
+    /// world's seed), the traversal's drift and noise, the air temperature of its hour.
     pub fn sensor(&self, trav: &Traversal) -> Sensor {
         let c = &self.params.camera;
         Sensor::new(
             &self.params.sensor,
-            c.width as usize,
-            c.height as usize,
-            c.cx,
-            c.cy,
-            trav.seed,
-            self.radiometry.gain,
-            self.radiometry.offset,
+            &SensorSetup {
+                width: c.width as usize,
+                height: c.height as usize,
+                cx: c.cx,
+                cy: c.cy,
+                camera_seed: self.params.seed,
+                traversal_seed: trav.seed,
+                radiometry: self.radiometry,
+                air_k: self.params.weather.air_k(trav.hour),
+            },
         )
     }
 
