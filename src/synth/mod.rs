@@ -20,7 +20,9 @@
 //! - [`raycast`], [`atlas`]: shadows and sky view factors per texel; temperature snapshots;
 //! - [`traversal`]: the driven path, lateral offsets, speed profiles, cars and pedestrians;
 //! - [`radiance`], [`render`]: band radiance, sky, reflections; per-column visibility;
-//! - [`sensor`]: blur, vignetting, fixed-pattern noise, drift, temporal noise, 14 bits;
+//! - [`sensor`]: blur, vignetting, the camera's static pattern, core temperature drift and
+//!   the residual non-uniformity it leaves between flat-field corrections, temporal noise, 14
+//!   bits (calibrated on the real camera);
 //! - [`sthereo_writer`]: the STheReO folder layout;
 //! - [`contact_sheet`]: the same places at each time of day, side by side.
 //!

@@ -63,8 +63,8 @@
 //! **Radiometric calibration.** Counts are linear in band radiance, counts = O + G·L, with G
 //! such that one kelvin at 300 K is `counts_per_kelvin` counts and O such that a 20 °C
 //! blackbody reads `counts_at_20c` ([`Radiometry`](super::radiance::Radiometry)).
-//! - `counts_per_kelvin` = 40 is kept: the real temporal noise (1.8 counts) is then a NETD of
-//!   about 45 mK, what a 50 mK-class microbolometer (a FLIR A65-class core) delivers; the
+//! - `counts_per_kelvin` = 40 is kept: the real temporal noise (1.76 counts) is then a NETD of
+//!   44 mK, what a 50 mK-class microbolometer (a FLIR A65-class core) delivers; the
 //!   frames cannot pin the gain further without a scene of known temperature.
 //! - `counts_at_20c` is 2000, not 3000 as before. With 3000 the zero-radiance count O is
 //!   +750, and the real frames cannot be read at all: their sky reads 350–550 counts at the
