@@ -1,6 +1,6 @@
 //! Noise statistics of a thermal camera, measured on an ordered sequence of raw frames: the
 //! figures `../shared/reference/sthereo-conditions.md` §2 lists for the real camera (temporal
-//! σ, per-pixel static pattern σ, frame range), plus the column pattern's σ.
+//! σ, per-pixel static pattern σ, frame range), plus the σ of its column and row patterns.
 //!
 //! It lives with the datasets because it is a measurement on any folder of raw frames (a real
 //! drive, an STheReO sequence, a synthetic one), not part of the generator; the synthetic
@@ -40,13 +40,14 @@
 //!    the line's level by less than 1 when the half holds a fixed, skewed sample of the other
 //!    lines' pattern). The column pattern is common to both halves, the per-pixel pattern
 //!    independent between them, so with `s_u = (a_u + b_u)/2` and `e_u = (a_u − b_u)/2`, the
-//!    column σ is
-//!    `√max(0, σ_r(s)² − σ_r(e)²)`, σ_r the robust σ (1.4826·MAD) over the columns: the
-//!    spread of the per-column level of the static pattern with the per-pixel pattern's share
-//!    of it (σ_p²/n_u) taken out. Fewer than 8 such columns: [`Error::Empty`]. Since R is
-//!    taken against a 7×7 median, only the column-to-column part of a column pattern shows
-//!    (for independent column offsets of σ_c it reads ≈ 0.93·σ_c); what varies smoothly
-//!    across columns is left out with the scene.
+//!    column σ is `√max(0, σ_r(s)² − σ_r(e)²)`, σ_r the robust σ (1.4826·MAD) over the
+//!    columns: the spread of the per-column level of the static pattern with the per-pixel
+//!    pattern's share of it (σ_p²/n_u) taken out. Fewer than 8 such columns:
+//!    [`Error::Empty`]. Since R is taken against a 7×7 median, only the column-to-column part
+//!    of a column pattern shows: independent column offsets c_u read as the σ of
+//!    `c_u − mean(c_{u−3..=u+3})`, ≈ 0.93·σ_c (tested); what varies smoothly across columns
+//!    is left out with the scene. The estimate has a floor: with no column pattern it reads
+//!    up to about 1.5 counts where the per-pixel pattern is 20 counts and 22 pixels per half.
 //! 6. **Row σ.** The same with rows for columns: in each row with at least 16 sky pixels, its
 //!    left and right halves (in column order). Fewer than 8 such rows: [`Error::Empty`].
 //!

@@ -333,20 +333,27 @@ impl Sensor {
                 for (u, px) in line.iter_mut().enumerate() {
                     let p = (v * width + u) as u64;
                     let r2 = ((u as f64 - cx).powi(2) + (v as f64 - cy).powi(2)) / rmax2;
+                    // σ·N(0, 1) of purpose `k` (no draw for a zero σ).
+                    let draw = |sigma: f64, k: u64| {
+                        if sigma == 0.0 {
+                            0.0
+                        } else {
+                            sigma * gauss(cam, &[k, p])
+                        }
+                    };
                     let narcissus = params.narcissus * (-r2 / 0.15).exp();
-                    let offset =
-                        narcissus + col[u] + row[v] + params.pixel_fpn * gauss(cam, &[7, p]);
+                    let offset = narcissus + col[u] + row[v] + draw(params.pixel_fpn, 7);
                     *px = PixelTerms {
                         vig: (1.0 - params.vignetting * r2) as f32,
-                        gain_nu: (params.pixel_gain_fpn * gauss(cam, &[8, p])) as f32,
-                        gain_res: (params.residual_gain_per_k * gauss(cam, &[9, p])) as f32,
+                        gain_nu: draw(params.pixel_gain_fpn, 8) as f32,
+                        gain_res: draw(params.residual_gain_per_k, 9) as f32,
                         offset: offset as f32,
-                        offset_res: (params.residual_offset_per_k * gauss(cam, &[10, p])) as f32,
+                        offset_res: draw(params.residual_offset_per_k, 10) as f32,
                     };
                 }
             });
         let sigma = params.blur_sigma_px.clamp(0.0, 10.0);
-        let kernel = if !(sigma >= 0.05) {
+        let kernel = if sigma.is_nan() || sigma < 0.05 {
             vec![1.0]
         } else {
             let r = (3.0 * sigma).ceil() as i64;
