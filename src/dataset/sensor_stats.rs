@@ -703,7 +703,6 @@ mod tests {
             row,
             temporal: 1.5,
             frames: 24,
-            ..spec()
         };
         for seed in 0..3 {
             let sp = wide(6.0);

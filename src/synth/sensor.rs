@@ -22,8 +22,8 @@
 //!    - per-pixel offsets (σ `pixel_fpn`, counts; 0 by default: the real camera's per-pixel
 //!      pattern has no part that does not depend on the level);
 //!    - per-column offsets (σ `column_fpn`) and per-row offsets (σ `row_fpn`);
-//! 5. the **residual non-uniformity** since the last FFC:
-//!    + ΔT(t)·(β(p) + γ(p)·(S − S_sh)), with ΔT(t) = T_core(t) − T_core(t_FFC) the change of
+//! 5. the **residual non-uniformity** since the last FFC, which adds
+//!    ΔT(t)·(β(p) + γ(p)·(S − S_sh)), with ΔT(t) = T_core(t) − T_core(t_FFC) the change of
 //!    the camera core's temperature since the last FFC, β(p) Gaussian of σ
 //!    `residual_offset_per_k` (counts per kelvin) and γ(p) Gaussian of σ `residual_gain_per_k`
 //!    (relative gain per kelvin): each pixel's offset and responsivity follow the core's
@@ -62,7 +62,7 @@
 //!
 //! **Radiometric calibration.** Counts are linear in band radiance, counts = O + G·L, with G
 //! such that one kelvin at 300 K is `counts_per_kelvin` counts and O such that a 20 °C
-//! blackbody reads `counts_at_20c` ([`Radiometry`](super::radiance::Radiometry)).
+//! blackbody reads `counts_at_20c` ([`Radiometry`]).
 //! - `counts_per_kelvin` = 40 is kept: the real temporal noise (1.76 counts) is then a NETD of
 //!   44 mK, what a 50 mK-class microbolometer (a FLIR A65-class core) delivers; the
 //!   frames cannot pin the gain further without a scene of known temperature.
@@ -190,7 +190,7 @@ impl SensorParams {
             ("sensor.core_drift_k_per_min", self.core_drift_k_per_min),
         ];
         for (name, v) in counts {
-            if !(v >= 0.0 && v <= 1000.0) {
+            if !(0.0..=1000.0).contains(&v) {
                 return bad(name, v, "[0, 1000]");
             }
         }
@@ -200,7 +200,7 @@ impl SensorParams {
             ("sensor.residual_gain_per_k", self.residual_gain_per_k),
         ];
         for (name, v) in relative {
-            if !(v >= 0.0 && v < 0.5) {
+            if !(0.0..0.5).contains(&v) {
                 return bad(name, v, "[0, 0.5)");
             }
         }
