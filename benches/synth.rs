@@ -15,7 +15,7 @@ fn frames(c: &mut Criterion) {
     let scene = world
         .scene(&thermal, TimeOfDay::Afternoon, &trav)
         .expect("scene");
-    let sensor = world.sensor(&trav);
+    let sensor = world.sensor(&scene, &trav);
     let n = trav.frames.len();
     let mut i = 0usize;
     c.bench_function("synth/frame_640x512", |b| {

@@ -147,7 +147,7 @@ pub fn synthetic_route(
     for index in 0..2 {
         let traversal = world.traversal(time, index);
         let scene = world.scene(&thermal, time, &traversal)?;
-        let sensor = world.sensor(&traversal);
+        let sensor = world.sensor(&scene, &traversal);
         let t0 = traversal.frames.first().map_or(0.0, |f| f.t);
         let rendered: Vec<Features> = (0..traversal.frames.len())
             .into_par_iter()

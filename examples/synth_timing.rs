@@ -53,7 +53,7 @@ fn main() -> thermal_vpr::Result<()> {
     for (k, &t) in times.iter().enumerate() {
         let trav = world.traversal(t, k as u32);
         let scene = world.scene(&thermal, t, &trav)?;
-        let sensor = world.sensor(&trav);
+        let sensor = world.sensor(&scene, &trav);
         let n = frames.min(trav.frames.len());
         let step = trav.frames.len() / n.max(1);
         stage(&format!("{n} frames {t}"), || -> thermal_vpr::Result<()> {

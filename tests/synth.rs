@@ -286,7 +286,7 @@ fn evening_frames_are_lower_and_narrower_than_afternoon_at_the_same_place() {
         world.scene(&thermal, TimeOfDay::Afternoon, &ta).unwrap(),
         world.scene(&thermal, TimeOfDay::Evening, &te).unwrap(),
     );
-    let (na, ne) = (world.sensor(&ta), world.sensor(&te));
+    let (na, ne) = (world.sensor(&sa, &ta), world.sensor(&se, &te));
     let c = &world.params.camera;
     let (w, h) = (c.width as usize, c.height as usize);
     let v0 = c.cy.ceil() as usize + 2;
@@ -335,7 +335,7 @@ fn invalid_parameters_are_errors() {
     );
     let tm = world.traversal(TimeOfDay::Morning, 0);
     let s = world.scene(&thermal, TimeOfDay::Morning, &tm).unwrap();
-    let sensor = world.sensor(&tm);
+    let sensor = world.sensor(&s, &tm);
     assert!(world
         .render_frame(&thermal, &s, &sensor, &tm, tm.frames.len())
         .is_err());
@@ -373,7 +373,7 @@ fn the_day_s_conditions_change_the_sky_the_air_and_the_water_as_the_physics_says
     let frame = |d: Drive| {
         let scene = world.scene(&thermal, d, &trav).unwrap();
         world
-            .render_frame(&thermal, &scene, &world.sensor(&trav), &trav, 3)
+            .render_frame(&thermal, &scene, &world.sensor(&scene, &trav), &trav, 3)
             .unwrap()
     };
     let c = &world.params.camera;

@@ -265,7 +265,7 @@ impl WorldParams {
                 "latitude must be within ±66° and the longitude finite",
             ));
         }
-        Ok(())
+        self.sensor.validate()
     }
 }
 

@@ -86,6 +86,8 @@ pub struct TraversalScene {
     sway: [f64; 3],
     /// Fresnel reflectance of still water.
     water_mirror: WaterMirror,
+    /// Air temperature, K.
+    air_k: f64,
     /// Quantiles of value noise, for leaf and sunfleck fractions.
     quantiles: NoiseQuantiles,
     /// The sun's direction.
@@ -327,6 +329,7 @@ impl TraversalScene {
             })
             .collect();
         Self {
+            air_k,
             quantiles: NoiseQuantiles::new(),
             sun_dir: sun.direction,
             leaf_beam: if sun.is_up() {
@@ -361,6 +364,11 @@ impl TraversalScene {
     /// The day-grid sample of this traversal's snapshot.
     pub fn sample(&self) -> usize {
         self.sample
+    }
+
+    /// The air temperature at the drive's time, K.
+    pub fn air_k(&self) -> f64 {
+        self.air_k
     }
 }
 

@@ -177,7 +177,7 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
         }
         let trav = world.traversal(drive, k as u32);
         let scene = world.scene(&thermal, drive, &trav)?;
-        let sensor = world.sensor(&trav);
+        let sensor = world.sensor(&scene, &trav);
         let doy = world.params.climate.day0_of_year as i64 + drive.day as i64;
         let t_start = start_ns(&world.params.site, doy, drive.time.hour());
         let stamps: Vec<i64> = trav
