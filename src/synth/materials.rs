@@ -14,6 +14,13 @@
 //! fixed share of the absorbed shortwave (a Priestley–Taylor-like partition: well-watered grass
 //! and leaves turn roughly half the available energy into latent heat by day).
 //!
+//! The ego car's hood is calibrated on the real camera's car instead: the real drive frames
+//! (`../shared/data/thermal/fieldscale-drive`, the same lab's vehicle) show the hood at about
+//! 72 °C (4 400–4 700 counts at the sensor's calibration, `data/README.md`), which an
+//! effective 100 °C engine bay behind a 50 W/m²K film (the block's radiation and the hot
+//! under-hood air) reproduces with the moving hood's forced convection outside; the earlier
+//! 85 °C behind 12 W/m²K gave 41 °C.
+//!
 //! A *family* groups two variants that differ in absorptance (aged and fresh asphalt, mortar and
 //! brick, …): the renderer interpolates between the two computed temperatures with a procedural
 //! texture, so texture contrast comes from the energy balance (large in the sun, vanishing at
@@ -237,7 +244,7 @@ materials! {
     Tyre: "tyre rubber", a 0.95, e 0.95, TYRE, film(2.0, Air);
     Clothing: "clothing", a 0.60, e 0.95, FABRIC, film(10.0, Fixed(34.0));
     Skin: "skin", a 0.60, e 0.98, NONE, film(30.0, Fixed(35.0));
-    HoodPaint: "ego-car hood over the engine bay", a 0.45, e 0.90, HOOD, film(12.0, Fixed(85.0)), conv 1.5, spec 0.5;
+    HoodPaint: "ego-car hood over the engine bay", a 0.45, e 0.90, HOOD, film(50.0, Fixed(100.0)), conv 1.5, spec 0.5;
 }
 
 impl MaterialId {
