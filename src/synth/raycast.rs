@@ -24,6 +24,8 @@ pub struct Accel {
     ny: usize,
     starts: Vec<u32>,
     items: Vec<u32>,
+    /// Per cell, an upper bound of the height of what it holds (see [`Accel::new`]).
+    cell_top: Vec<f64>,
     /// The highest point of any primitive.
     pub max_z: f64,
 }
@@ -158,6 +160,33 @@ impl Accel {
                 }
             }
         }
+        // Height bounds: the top of each item, except that an opaque spheroid (a hillside)
+        // counts only as high as it rises over the cell (its height at the point of the cell
+        // nearest to its axis, nothing where its equator misses the cell).
+        let mut cell_top = vec![f64::NEG_INFINITY; nx * ny];
+        for p in prims {
+            let (i0, i1, j0, j1) = range(p.shape.bounds2());
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let top = match p.shape {
+                        Shape::Spheroid { c, a, b } if p.opaque() => {
+                            let (cx0, cy0) = (x0 + i as f64 * cell, y0 + j as f64 * cell);
+                            let dx = (cx0 - c[0]).max(0.0).max(c[0] - (cx0 + cell));
+                            let dy = (cy0 - c[1]).max(0.0).max(c[1] - (cy0 + cell));
+                            let q = 1.0 - (dx * dx + dy * dy) / (a * a);
+                            if q > 0.0 {
+                                c[2] + b * q.sqrt()
+                            } else {
+                                f64::NEG_INFINITY
+                            }
+                        }
+                        _ => p.shape.top(),
+                    };
+                    let t = &mut cell_top[j * nx + i];
+                    *t = t.max(top);
+                }
+            }
+        }
         let max_z = prims.iter().map(|p| p.shape.top()).fold(0.0, f64::max);
         Self {
             x0,
@@ -167,6 +196,7 @@ impl Accel {
             ny,
             starts,
             items,
+            cell_top,
             max_z,
         }
     }
@@ -272,7 +302,12 @@ impl Accel {
     }
 
     /// Walks the cells crossed by the ray up to `tmax`, calling `visit` for each item until it
-    /// returns true.
+    /// returns true. A rising ray skips the items of a cell it enters more than 1 mm above the
+    /// cell's height bound: none of them can meet it there or farther on, so the items it
+    /// does meet are visited in the same order as without the skip (canopies are bounded by
+    /// their tops, so a canopy skipped in the first cell of its own along the ray is never
+    /// met; an opaque spheroid skipped in some cells is visited in the cell where the ray
+    /// meets it, and blocks the same), and the transmission is the same, bit for bit.
     fn walk(&self, o: [f64; 3], d: [f64; 3], tmax: f64, visit: &mut impl FnMut(u32) -> bool) {
         let gx1 = self.x0 + self.nx as f64 * self.cell;
         let gy1 = self.y0 + self.ny as f64 * self.cell;
@@ -316,10 +351,14 @@ impl Accel {
         } else {
             (0, f64::INFINITY, f64::INFINITY)
         };
+        let rising = d[2] > 1e-9;
+        let mut t_cell = t_enter;
         loop {
-            for &id in self.cell_items(i, j) {
-                if visit(id) {
-                    return;
+            if !(rising && o[2] + d[2] * t_cell > self.cell_top[j * self.nx + i] + 1e-3) {
+                for &id in self.cell_items(i, j) {
+                    if visit(id) {
+                        return;
+                    }
                 }
             }
             if tnx < tny {
@@ -331,6 +370,7 @@ impl Accel {
                     return;
                 }
                 i = ni as usize;
+                t_cell = tnx;
                 tnx += tdx;
             } else {
                 if tny > t_exit || tny.is_infinite() {
@@ -341,6 +381,7 @@ impl Accel {
                     return;
                 }
                 j = nj as usize;
+                t_cell = tny;
                 tny += tdy;
             }
         }
