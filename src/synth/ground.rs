@@ -16,7 +16,7 @@ use super::scene::{nearest_street, Axis, CentreLine, Lot, Street, Town, KERB};
 /// Asphalt texture: large patches of aged/fresh surface, rectangular repairs, utility-trench
 /// strips, crack-seal lines (black tar, the darkest variant) and faint wheel tracks.
 #[allow(clippy::too_many_arguments)]
-fn asphalt(
+pub(super) fn asphalt(
     seed: u32,
     salt: u32,
     x: f64,
@@ -242,9 +242,13 @@ fn lot(seed: u32, town: &Town, x: f64, y: f64, fp: f64) -> Sample {
     }
 }
 
-/// The ground sample at (x, y), with pixel footprints `fpx`, `fpy` (m) along x and y.
+/// The ground sample at (x, y), with pixel footprints `fpx`, `fpy` (m) along x and y (in a
+/// valley, [`super::valley_ground::valley_ground`]).
 pub fn ground_sample(town: &Town, x: f64, y: f64, fpx: f64, fpy: f64) -> Sample {
     let seed = town.texture_seed;
+    if let Some(v) = &town.valley {
+        return super::valley_ground::valley_ground(seed, v, x, y, fpx, fpy);
+    }
     let (i, dx) = nearest_street(&town.xs, x);
     let (j, dy) = nearest_street(&town.ys, y);
     let (sx, sy) = (&town.xs[i], &town.ys[j]);

@@ -13,7 +13,9 @@
 //!
 //! Pipeline (one module each):
 //! - [`scene`]: street grid, route, buildings, kerbs, trees, poles, lamps, signals, hedges;
-//! - [`ground`], [`facade`], [`pattern`]: material layout of the ground and the facades;
+//! - [`valley`]: the other scene: a two-lane road through forested hills, fields, farmsteads;
+//! - [`ground`], [`valley_ground`], [`facade`], [`pattern`]: material layout of the ground
+//!   (town and valley) and the facades;
 //! - [`sun`], [`weather`]: solar position and irradiance; air temperature, sky, wind;
 //! - [`materials`]: absorptance, emissivity, layered bodies, latent heat;
 //! - [`thermal`]: periodic solution of the surface energy balance per material;
@@ -51,10 +53,12 @@ pub mod sthereo_writer;
 pub mod sun;
 pub mod thermal;
 pub mod traversal;
+pub mod valley;
+pub mod valley_ground;
 pub mod weather;
 pub mod world;
 
-pub use params::{CameraParams, TimeOfDay, WorldParams};
+pub use params::{CameraParams, SceneKind, TimeOfDay, WorldParams};
 pub use sensor::SensorParams;
 pub use sthereo_writer::{write_sthereo, Progress, SequenceSummary, WriteSummary};
 pub use sun::Site;

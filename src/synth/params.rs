@@ -164,6 +164,49 @@ impl FromStr for TimeOfDay {
     }
 }
 
+/// Which kind of scene the world is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SceneKind {
+    /// A town on a street grid ([`super::scene`]).
+    #[default]
+    Town,
+    /// A two-lane road through a forested valley, like STheReO's Valley ([`super::valley`]).
+    Valley,
+}
+
+impl SceneKind {
+    /// The name used on the command line and in `world.json`: `town` or `valley`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SceneKind::Town => "town",
+            SceneKind::Valley => "valley",
+        }
+    }
+}
+
+impl fmt::Display for SceneKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for SceneKind {
+    type Err = Error;
+
+    /// `town` or `valley` (any case).
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "town" => Ok(SceneKind::Town),
+            "valley" => Ok(SceneKind::Valley),
+            _ => Err(Error::param(
+                "scene",
+                format!("{s:?} is not town or valley"),
+            )),
+        }
+    }
+}
+
 /// Everything that defines a synthetic world. Same parameters → byte-identical output.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WorldParams {
@@ -183,6 +226,10 @@ pub struct WorldParams {
     pub frame_rate_hz: f64,
     /// Mean cruise speed, m/s (default 8 ≈ 29 km/h).
     pub speed_m_s: f64,
+    /// The kind of scene (default: the town; parameters written before scenes existed read
+    /// as the town).
+    #[serde(default)]
+    pub scene: SceneKind,
 }
 
 impl Default for WorldParams {
@@ -196,6 +243,7 @@ impl Default for WorldParams {
             sensor: SensorParams::default(),
             frame_rate_hz: 10.0,
             speed_m_s: 8.0,
+            scene: SceneKind::Town,
         }
     }
 }
@@ -308,5 +356,23 @@ mod tests {
             ..WorldParams::default()
         };
         assert!(p.validate().is_err());
+    }
+
+    #[test]
+    fn scene_kinds_parse_and_old_params_read_as_the_town() {
+        assert_eq!("valley".parse::<SceneKind>().unwrap(), SceneKind::Valley);
+        assert_eq!(" Town".parse::<SceneKind>().unwrap(), SceneKind::Town);
+        assert!("forest".parse::<SceneKind>().is_err());
+        let p = WorldParams {
+            scene: SceneKind::Valley,
+            ..WorldParams::demo(4)
+        };
+        let mut v = serde_json::to_value(&p).unwrap();
+        assert_eq!(v["scene"], "valley");
+        let back: WorldParams = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(back, p);
+        v.as_object_mut().unwrap().remove("scene");
+        let old: WorldParams = serde_json::from_value(v).unwrap();
+        assert_eq!(old.scene, SceneKind::Town);
     }
 }

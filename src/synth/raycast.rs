@@ -3,7 +3,8 @@
 //! Primitives are binned into a uniform 2-D grid of square cells (8 m); a ray walks the cells
 //! it crosses in order with the 2-D DDA of J. Amanatides & A. Woo ("A fast voxel traversal
 //! algorithm for ray tracing", Eurographics 1987), bounded by the ground plane (z = 0, opaque)
-//! and by the top of the tallest object. Opaque primitives end the ray; canopies attenuate it
+//! and by the top of the tallest binned object; big opaque spheroids (the valley's hillsides,
+//! wider than 8 cells) are not binned but tested by every ray that the walk lets through. Opaque primitives end the ray; canopies attenuate it
 //! by Beer–Lambert extinction exp(−k·L) over the chord L, with k = 0.5 m⁻¹ (a leaf area
 //! density of 1 m²/m³ and the spherical-leaf projection G = 0.5; J. Ross, *The Radiation
 //! Regime and Architecture of Plant Stands*, 1981) modulated by 3-D noise (0.4–1.6×) for gaps.
@@ -26,7 +27,9 @@ pub struct Accel {
     items: Vec<u32>,
     /// Per cell, an upper bound of the height of what it holds (see [`Accel::new`]).
     cell_top: Vec<f64>,
-    /// The highest point of any primitive.
+    /// Primitives tested by every ray instead of being binned.
+    big: Vec<u32>,
+    /// The highest point of any binned primitive.
     pub max_z: f64,
 }
 
@@ -105,8 +108,14 @@ pub fn intersect(shape: &Shape, o: [f64; 3], d: [f64; 3]) -> Option<(f64, f64)> 
     }
 }
 
+/// Whether a primitive is tested directly by every ray instead of being binned: an opaque
+/// spheroid (a hillside) wider than 8 cells.
+fn is_big(p: &Primitive, cell: f64) -> bool {
+    matches!(p.shape, Shape::Spheroid { a, .. } if p.opaque() && a > 4.0 * cell)
+}
+
 impl Accel {
-    /// Bins `prims` into cells of `cell` metres.
+    /// Bins `prims` into cells of `cell` metres (all but the big ones, see [`Accel::big`]).
     pub fn new(prims: &[Primitive], cell: f64) -> Self {
         let mut bb = [
             f64::INFINITY,
@@ -114,14 +123,17 @@ impl Accel {
             f64::NEG_INFINITY,
             f64::NEG_INFINITY,
         ];
-        for p in prims {
+        let big: Vec<u32> = (0..prims.len() as u32)
+            .filter(|&i| is_big(&prims[i as usize], cell))
+            .collect();
+        for p in prims.iter().filter(|p| !is_big(p, cell)) {
             let b = p.shape.bounds2();
             bb[0] = bb[0].min(b[0]);
             bb[1] = bb[1].min(b[1]);
             bb[2] = bb[2].max(b[2]);
             bb[3] = bb[3].max(b[3]);
         }
-        if prims.is_empty() {
+        if prims.len() == big.len() {
             bb = [0.0, 0.0, 1.0, 1.0];
         }
         let x0 = bb[0] - 1.0;
@@ -136,7 +148,7 @@ impl Accel {
             let j1 = (((b[3] - y0) / cell).floor().max(0.0) as usize).min(ny - 1);
             (i0, i1, j0, j1)
         };
-        for p in prims {
+        for p in prims.iter().filter(|p| !is_big(p, cell)) {
             let (i0, i1, j0, j1) = range(p.shape.bounds2());
             for j in j0..=j1 {
                 for i in i0..=i1 {
@@ -151,6 +163,9 @@ impl Accel {
         let mut fill = counts;
         let mut items = vec![0u32; *starts.last().unwrap() as usize];
         for (id, p) in prims.iter().enumerate() {
+            if is_big(p, cell) {
+                continue;
+            }
             let (i0, i1, j0, j1) = range(p.shape.bounds2());
             for j in j0..=j1 {
                 for i in i0..=i1 {
@@ -164,7 +179,7 @@ impl Accel {
         // counts only as high as it rises over the cell (its height at the point of the cell
         // nearest to its axis, nothing where its equator misses the cell).
         let mut cell_top = vec![f64::NEG_INFINITY; nx * ny];
-        for p in prims {
+        for p in prims.iter().filter(|p| !is_big(p, cell)) {
             let (i0, i1, j0, j1) = range(p.shape.bounds2());
             for j in j0..=j1 {
                 for i in i0..=i1 {
@@ -187,7 +202,11 @@ impl Accel {
                 }
             }
         }
-        let max_z = prims.iter().map(|p| p.shape.top()).fold(0.0, f64::max);
+        let max_z = prims
+            .iter()
+            .filter(|p| !is_big(p, cell))
+            .map(|p| p.shape.top())
+            .fold(0.0, f64::max);
         Self {
             x0,
             y0,
@@ -197,8 +216,15 @@ impl Accel {
             starts,
             items,
             cell_top,
+            big,
             max_z,
         }
+    }
+
+    /// The primitives that are not binned but tested by every ray (big opaque spheroids: the
+    /// valley's hillsides); a renderer must gather them itself.
+    pub fn big(&self) -> &[u32] {
+        &self.big
     }
 
     #[inline]
@@ -295,10 +321,18 @@ impl Accel {
         };
         self.walk(o, d, tmax, &mut visit);
         if blocked || ground {
-            0.0
-        } else {
-            trans as f32
+            return 0.0;
         }
+        // The big opaque primitives block wherever along [0, max_t) they meet the ray (an
+        // opaque blocker gives 0 whatever the order of the tests).
+        for &id in &self.big {
+            if let Some((t0, t1)) = intersect(&prims[id as usize].shape, o, d) {
+                if t1 > 1e-6 && t0 < max_t {
+                    return 0.0;
+                }
+            }
+        }
+        trans as f32
     }
 
     /// Walks the cells crossed by the ray up to `tmax`, calling `visit` for each item until it
@@ -449,6 +483,129 @@ mod tests {
                 f64::INFINITY
             ),
             1.0
+        );
+    }
+
+    /// Transmission by testing every primitive (no grid, no skipping): canopies multiply in
+    /// any order, any opaque primitive or the ground blocks.
+    fn brute_force(prims: &[Primitive], seed: u32, o: [f64; 3], d: [f64; 3], max_z: f64) -> f32 {
+        if d[2] < -1e-9 {
+            return 0.0; // these rays all start above the ground and meet it
+        }
+        let tmax = if d[2] > 1e-9 {
+            ((max_z - o[2]) / d[2]).max(0.0)
+        } else {
+            f64::INFINITY
+        };
+        let mut trans = 1.0f64;
+        for p in prims {
+            let Some((t0, t1)) = intersect(&p.shape, o, d) else {
+                continue;
+            };
+            let big = matches!(p.shape, Shape::Spheroid { a, .. } if a > 32.0);
+            if t1 <= 1e-6 || t0 >= if big { f64::INFINITY } else { tmax } {
+                continue;
+            }
+            if p.opaque() {
+                return 0.0;
+            }
+            let (a, b) = (t0.max(0.0), t1.min(tmax));
+            let mid = (a + b) * 0.5;
+            let m = [o[0] + d[0] * mid, o[1] + d[1] * mid, o[2] + d[2] * mid];
+            let n = noise3(
+                seed ^ 0xcafe,
+                (m[0] / 0.9) as f32,
+                (m[1] / 0.9) as f32,
+                (m[2] / 0.9) as f32,
+            ) as f64;
+            trans *= (-CANOPY_EXTINCTION * (b - a) * (0.4 + 1.2 * n)).exp();
+        }
+        if trans < 0.01 {
+            0.0
+        } else {
+            trans as f32
+        }
+    }
+
+    #[test]
+    fn skipping_cells_and_testing_big_hills_apart_change_no_transmission() {
+        let mut rng = crate::synth::rng::Rng::new(3, 7);
+        let mut prims = Vec::new();
+        for k in 0..40 {
+            let (x, y) = (rng.range(-60.0, 60.0), rng.range(-60.0, 60.0));
+            if k % 3 == 0 {
+                let h = rng.range(1.0, 12.0);
+                prims.push(Primitive {
+                    shape: Shape::Box {
+                        lo: [x, y, 0.0],
+                        hi: [x + rng.range(0.5, 6.0), y + rng.range(0.5, 6.0), h],
+                    },
+                    surface: Surface::Kerb,
+                });
+            } else {
+                let a = rng.range(1.0, 3.0);
+                prims.push(Primitive {
+                    shape: Shape::Spheroid {
+                        c: [x, y, rng.range(3.0, 9.0)],
+                        a,
+                        b: a * rng.range(0.8, 1.5),
+                    },
+                    surface: Surface::Canopy(k),
+                });
+            }
+        }
+        // A big hill (tested apart) and a small opaque dome (binned, with its height bound).
+        prims.push(Primitive {
+            shape: Shape::Spheroid {
+                c: [150.0, 20.0, -15.0],
+                a: 80.0,
+                b: 50.0,
+            },
+            surface: Surface::Foliage,
+        });
+        prims.push(Primitive {
+            shape: Shape::Spheroid {
+                c: [-20.0, -30.0, 0.0],
+                a: 9.0,
+                b: 12.0,
+            },
+            surface: Surface::Foliage,
+        });
+        let acc = Accel::new(&prims, 8.0);
+        assert_eq!(acc.big(), &[40]);
+        assert!(acc.max_z < 25.0, "{}", acc.max_z);
+        let (mut blocked, mut partial, mut free) = (0, 0, 0);
+        for _ in 0..4000 {
+            let o = [
+                rng.range(-70.0, 70.0),
+                rng.range(-70.0, 70.0),
+                rng.range(0.1, 10.0),
+            ];
+            let (az, el) = (rng.range(0.0, std::f64::consts::TAU), rng.range(0.0, 1.5));
+            let d = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
+            let t = acc.transmission(&prims, 5, o, d, f64::INFINITY);
+            let r = brute_force(&prims, 5, o, d, acc.max_z);
+            assert!(
+                (t - r).abs() <= 1e-5 * r.max(1e-3),
+                "o {o:?} d {d:?}: {t} vs {r}"
+            );
+            match t {
+                0.0 => blocked += 1,
+                1.0 => free += 1,
+                _ => partial += 1,
+            }
+        }
+        assert!(
+            blocked > 100 && partial > 100 && free > 100,
+            "{blocked} {partial} {free}"
+        );
+        // The hill blocks low rays towards it from far outside the grid's other cells.
+        let towards = [1.0, 0.0, 0.05];
+        let l = (1.0f64 + 0.05 * 0.05).sqrt();
+        let towards = [towards[0] / l, towards[1] / l, towards[2] / l];
+        assert_eq!(
+            acc.transmission(&prims, 5, [65.0, 20.0, 1.0], towards, f64::INFINITY),
+            0.0
         );
     }
 

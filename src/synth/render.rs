@@ -10,7 +10,9 @@
 //! the object's front face at t_in, its top at z = z_top, its bottom, or — for canopies — the
 //! exact spheroid, keeping the nearest hit. Rows that hit nothing see the ground plane at
 //! t = z_cam/(−s) or the sky. Objects are binned by the columns their footprint spans, from a
-//! 300 m view range.
+//! 300 m view range (big foliage masses, the valley's hillsides, from 3 km), nearest first.
+//! Foliage masses (hillsides, the forest's interior, dense shrubs) are opaque spheroids hit
+//! exactly, with a ragged fringe.
 //!
 //! # Shading
 //! The hit surface's texel grid gives temperature and sky view factor (bilinear), its pattern
@@ -38,6 +40,9 @@ use super::world::{ThermalState, World};
 
 /// The view range, m.
 pub const VIEW_RANGE: f64 = 300.0;
+/// The view range of the ray caster's big foliage masses (hillsides), m (their footprint's
+/// bounding box within this distance).
+pub const HILL_RANGE: f64 = 3000.0;
 
 const SKY: u32 = u32::MAX;
 const GROUND: u32 = u32::MAX - 1;
@@ -426,6 +431,51 @@ fn canopy_hit(
     None
 }
 
+/// Whether the ray o + t·d (t horizontal distance), which crosses a foliage spheroid
+/// (semi-axes `a`, `b`) over [t0, t1], passes through a gap of its fringe: the
+/// crowns along a forested outline. With u the depth of the ray's closest approach below the
+/// surface (a − δ, δ the ray's distance from the centre with heights scaled by a/b) and
+/// F = clamp(a/4, 0.3 m, 8 m) the fringe's depth, a ray with u < F passes where
+/// 0.65·n(p/F) + 0.35·n(p/0.4F) > 0.35 + 0.65·u/F (n 3-D value noise at the chord's midpoint
+/// p). The ray caster treats the spheroid as solid.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn foliage_fringe_gap(
+    a: f64,
+    b: f64,
+    o: [f64; 2],
+    zc: f64,
+    d: [f64; 3],
+    t0: f64,
+    t1: f64,
+    seed: u32,
+) -> bool {
+    let k = a / b;
+    let e = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] * k * k).sqrt();
+    let half = 0.5 * (t1 - t0) * e;
+    let u = a - (a * a - half * half).max(0.0).sqrt();
+    let f = (0.25 * a).clamp(0.3, 8.0);
+    if u >= f {
+        return false;
+    }
+    let tm = 0.5 * (t0 + t1);
+    let p = [o[0] + d[0] * tm, o[1] + d[1] * tm, zc + d[2] * tm];
+    let n =
+        0.65 * noise3(
+            seed ^ 0xf41,
+            (p[0] / f) as f32,
+            (p[1] / f) as f32,
+            (p[2] / f) as f32,
+        ) + 0.35
+            * noise3(
+                seed ^ 0xf42,
+                (p[0] / (0.4 * f)) as f32,
+                (p[1] / (0.4 * f)) as f32,
+                (p[2] / (0.4 * f)) as f32,
+            );
+    (n as f64) > 0.35 + 0.65 * u / f
+}
+
 /// Column range [u0, u1] covered by a 2-D bounding box, if in front of the camera.
 fn column_range(view: &View, b: [f64; 4]) -> Option<(usize, usize)> {
     let corners = [[b[0], b[1]], [b[2], b[1]], [b[0], b[3]], [b[2], b[3]]];
@@ -470,6 +520,15 @@ fn dist_to_rect(p: [f64; 3], b: [f64; 4]) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
+/// One frame's view, dynamic objects and per-column candidate bins.
+struct FrameSetup {
+    view: View,
+    dyns: Vec<DynPrim>,
+    /// Candidate ids of column u: `bins[offs[u]..offs[u + 1]]`.
+    bins: Vec<u32>,
+    offs: Vec<usize>,
+}
+
 /// Renders the scene radiance (W m⁻² sr⁻¹, row-major) of frame `frame` of `trav`.
 pub fn render_radiance(
     world: &World,
@@ -478,6 +537,56 @@ pub fn render_radiance(
     trav: &Traversal,
     frame: usize,
 ) -> Vec<f32> {
+    let f = setup(world, scene, trav, frame);
+    let (w, h) = (f.view.w, f.view.h);
+    let snap = &thermal.field.snapshots[scene.snap];
+    let ctx = Ctx {
+        world,
+        scene,
+        temps: &snap.temps,
+        psi: &thermal.field.psi,
+        view: &f.view,
+        dyns: &f.dyns,
+        n_static: world.town.primitives.len(),
+    };
+    let columns: Vec<Vec<f32>> = (0..w)
+        .into_par_iter()
+        .map(|u| ctx.column(u, &f.bins[f.offs[u]..f.offs[u + 1]]))
+        .collect();
+    let mut out = vec![0.0f32; w * h];
+    for (u, col) in columns.iter().enumerate() {
+        for (v, &l) in col.iter().enumerate() {
+            out[v * w + u] = l;
+        }
+    }
+    out
+}
+
+/// The fraction of the pixels of frame `frame` of `trav` that see the sky (rows above the
+/// horizon that meet no object; the hood and ground beyond the view range are not sky), by the
+/// same visibility pass as [`render_radiance`].
+pub fn sky_fraction(world: &World, scene: &TraversalScene, trav: &Traversal, frame: usize) -> f64 {
+    let f = setup(world, scene, trav, frame);
+    let ctx = Ctx {
+        world,
+        scene,
+        temps: &[],
+        psi: &[],
+        view: &f.view,
+        dyns: &f.dyns,
+        n_static: world.town.primitives.len(),
+    };
+    let sky: usize = (0..f.view.w)
+        .into_par_iter()
+        .map(|u| {
+            let (hits, _) = ctx.visibility(u, &f.bins[f.offs[u]..f.offs[u + 1]]);
+            hits.iter().filter(|h| h.id == SKY).count()
+        })
+        .sum();
+    sky as f64 / (f.view.w * f.view.h) as f64
+}
+
+fn setup(world: &World, scene: &TraversalScene, trav: &Traversal, frame: usize) -> FrameSetup {
     let pose: &FramePose = &trav.frames[frame];
     let cam = &world.params.camera;
     let (w, h) = (cam.width as usize, cam.height as usize);
@@ -555,7 +664,7 @@ pub fn render_radiance(
         pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max) + 5.0,
     ];
     let mut seen = vec![false; n_static];
-    let mut cands: Vec<(u32, usize, usize)> = Vec::new();
+    let mut cands: Vec<(u32, usize, usize, f64)> = Vec::new();
     world.accel.for_each_in_rect(rect, |id| {
         let i = id as usize;
         if seen[i] {
@@ -563,26 +672,44 @@ pub fn render_radiance(
         }
         seen[i] = true;
         let b = prims[i].shape.bounds2();
-        if dist_to_rect(view.cam, b) > VIEW_RANGE {
+        let dist = dist_to_rect(view.cam, b);
+        if dist > VIEW_RANGE {
             return;
         }
         if let Some((u0, u1)) = column_range(&view, b) {
-            cands.push((id, u0, u1));
+            cands.push((id, u0, u1, dist));
         }
     });
-    for (k, d) in dyns.iter().enumerate() {
-        let b = d.shape.bounds2();
-        if dist_to_rect(view.cam, b) > VIEW_RANGE {
+    // The ray caster's big foliage masses (hillsides) are not binned; they are drawn out to
+    // HILL_RANGE.
+    for &id in world.accel.big() {
+        let b = prims[id as usize].shape.bounds2();
+        let dist = dist_to_rect(view.cam, b);
+        if dist > HILL_RANGE {
             continue;
         }
         if let Some((u0, u1)) = column_range(&view, b) {
-            cands.push(((n_static + k) as u32, u0, u1));
+            cands.push((id, u0, u1, dist));
         }
     }
+    for (k, d) in dyns.iter().enumerate() {
+        let b = d.shape.bounds2();
+        let dist = dist_to_rect(view.cam, b);
+        if dist > VIEW_RANGE {
+            continue;
+        }
+        if let Some((u0, u1)) = column_range(&view, b) {
+            cands.push(((n_static + k) as u32, u0, u1, dist));
+        }
+    }
+    // Near objects first (a stable sort by the distance to their footprint's bounding box):
+    // the nearest hit wins whatever the order, but canopies and foliage behind an earlier
+    // hit are skipped, so front-to-back order saves most of their work.
+    cands.sort_by(|a, b| a.3.total_cmp(&b.3));
     // Difference array (signed: a column may end more ranges than it starts) → per-column
     // counts → prefix sums.
     let mut start = vec![0i64; w + 1];
-    for &(_, u0, u1) in &cands {
+    for &(_, u0, u1, _) in &cands {
         start[u0] += 1;
         start[u1 + 1] -= 1;
     }
@@ -598,33 +725,18 @@ pub fn render_radiance(
     }
     let mut fill = offs.clone();
     let mut bins = vec![0u32; offs[w]];
-    for &(id, u0, u1) in &cands {
+    for &(id, u0, u1, _) in &cands {
         for u in u0..=u1 {
             bins[fill[u]] = id;
             fill[u] += 1;
         }
     }
-    let snap = &thermal.field.snapshots[scene.snap];
-    let ctx = Ctx {
-        world,
-        scene,
-        temps: &snap.temps,
-        psi: &thermal.field.psi,
-        view: &view,
-        dyns: &dyns,
-        n_static,
-    };
-    let columns: Vec<Vec<f32>> = (0..w)
-        .into_par_iter()
-        .map(|u| ctx.column(u, &bins[offs[u]..offs[u + 1]]))
-        .collect();
-    let mut out = vec![0.0f32; w * h];
-    for (u, col) in columns.iter().enumerate() {
-        for (v, &l) in col.iter().enumerate() {
-            out[v * w + u] = l;
-        }
+    FrameSetup {
+        view,
+        dyns,
+        bins,
+        offs,
     }
-    out
 }
 
 struct Ctx<'a> {
@@ -647,7 +759,8 @@ impl Ctx<'_> {
         }
     }
 
-    fn column(&self, u: usize, bin: &[u32]) -> Vec<f32> {
+    /// The nearest hit of every row of column u (and the rows' slopes).
+    fn visibility(&self, u: usize, bin: &[u32]) -> (Vec<Hit>, Vec<f64>) {
         let v = self.view;
         let (d, inv) = v.column_dir(u);
         let o = [v.cam[0], v.cam[1]];
@@ -695,13 +808,17 @@ impl Ctx<'_> {
             let Some((t_in, t_out, face)) = footprint_interval(&shape, o, d) else {
                 continue;
             };
-            if t_out < 0.05 || t_in > VIEW_RANGE {
+            let foliage = (id as usize) < self.n_static
+                && self.world.town.primitives[id as usize].surface == Surface::Foliage;
+            if t_out < 0.05 || (t_in > VIEW_RANGE && !foliage) {
                 continue;
             }
             let ti = t_in.max(0.05);
             let (z0, z1) = match shape {
                 Shape::Box { lo, hi } => (lo[2], hi[2]),
                 Shape::Cylinder { z0, z1, .. } => (z0, z1),
+                // Foliage below the ground is never nearer than the ground.
+                Shape::Spheroid { c, b, .. } if foliage => ((c[2] - b).max(0.0), c[2] + b),
                 Shape::Spheroid { c, b, .. } => (c[2] - b, c[2] + b),
             };
             let s_lo = ((z0 - zc) / ti).min((z0 - zc) / t_out);
@@ -714,6 +831,20 @@ impl Ctx<'_> {
             for r in r0..=r1 as usize {
                 let s = slopes[r];
                 let hit = match shape {
+                    Shape::Spheroid { a, b, .. } if foliage => {
+                        // Foliage: the spheroid's entry point (beyond the footprint's entry
+                        // `ti`), with a ragged fringe.
+                        if hits[r].t <= (ti - 1e-3) as f32 {
+                            continue;
+                        }
+                        let dd = [d[0], d[1], s];
+                        super::raycast::intersect(&shape, [o[0], o[1], zc], dd).and_then(
+                            |(t0, t1)| {
+                                (t0 >= 0.05 && !foliage_fringe_gap(a, b, o, zc, dd, t0, t1, seed))
+                                    .then_some((t0, 0u8))
+                            },
+                        )
+                    }
                     Shape::Spheroid { c, a, b } => {
                         // The march can only return a t beyond the spheroid's entry, which is
                         // beyond its footprint's entry `ti` (up to rounding, far below 1 mm):
@@ -757,6 +888,15 @@ impl Ctx<'_> {
                 }
             }
         }
+        (hits, slopes)
+    }
+
+    fn column(&self, u: usize, bin: &[u32]) -> Vec<f32> {
+        let (hits, slopes) = self.visibility(u, bin);
+        let v = self.view;
+        let (d, inv) = v.column_dir(u);
+        let o = [v.cam[0], v.cam[1]];
+        let zc = v.cam[2];
         let sky = &self.scene.sky;
         hits.iter()
             .enumerate()
@@ -880,6 +1020,9 @@ impl Ctx<'_> {
         let g0 = world.atlas.prim_grid[i];
         let seed = world.town.texture_seed;
         let v = self.view;
+        if let (Surface::Foliage, Shape::Spheroid { c, a, b }) = (prim.surface, prim.shape) {
+            return self.foliage(g0, c, a, b, p, t * inv / v.fx, view3);
+        }
         match prim.shape {
             Shape::Box { .. } => {
                 let face = hit.face.min(4);
@@ -946,7 +1089,7 @@ impl Ctx<'_> {
                     Surface::Unit => Sample::plain(Family::SteelPainted, 0.0),
                     Surface::Pole(f) => Sample::plain(f, 0.0),
                     Surface::Trunk => Sample::plain(Family::Bark, 0.5),
-                    Surface::Canopy(_) => Sample::plain(Family::Canopy, 0.5),
+                    Surface::Canopy(_) | Surface::Foliage => Sample::plain(Family::Canopy, 0.5),
                 };
                 self.radiance_of(gi, fi, fj, &s, view3, n, false)
             }
@@ -1003,6 +1146,63 @@ impl Ctx<'_> {
                 )
             }
         }
+    }
+
+    /// A foliage mass: a hillside, the forest's interior, a shrub (an opaque spheroid, `fp` the pixel
+    /// footprint in m): temperature and sky view factor from the spheroid's azimuth ×
+    /// elevation texels as for canopies; the texture value (shaded 0 to sunlit 1 leaves) is
+    /// 0.55 + 1.6·(n₆ − ½) + 1.2·(n₀.₇ − ½), n_L 3-D value noise at the scale L m (crowns;
+    /// clumps of leaves, faded out as the pixel footprint reaches 0.7 m); the normal is the
+    /// spheroid's.
+    #[allow(clippy::too_many_arguments)]
+    fn foliage(
+        &self,
+        g0: u32,
+        c: [f64; 3],
+        a: f64,
+        b: f64,
+        p: [f64; 3],
+        fp: f64,
+        view3: [f32; 3],
+    ) -> f32 {
+        let g = &self.world.atlas.grids[g0 as usize];
+        let seed = self.world.town.texture_seed;
+        let q = [(p[0] - c[0]) / a, (p[1] - c[1]) / a, (p[2] - c[2]) / b];
+        let mut az = q[1].atan2(q[0]);
+        if az < 0.0 {
+            az += std::f64::consts::TAU;
+        }
+        let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt().max(1e-6);
+        let el = (q[2] / ql).clamp(-1.0, 1.0).asin();
+        let fi = az / std::f64::consts::TAU * g.nu as f64 - 0.5;
+        let fj = (el + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI * g.nv as f64 - 0.5;
+        let nrm = [q[0] / a, q[1] / a, q[2] / b];
+        let nl = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2])
+            .sqrt()
+            .max(1e-12);
+        let n = [
+            (nrm[0] / nl) as f32,
+            (nrm[1] / nl) as f32,
+            (nrm[2] / nl) as f32,
+        ];
+        let crowns = noise3(
+            seed ^ 0x4111,
+            (p[0] / 6.0) as f32,
+            (p[1] / 6.0) as f32,
+            (p[2] / 6.0) as f32,
+        );
+        let clumps = super::pattern::with_detail(0.7, fp, |d| {
+            (noise3(
+                seed ^ 0x4112,
+                (p[0] / 0.7) as f32,
+                (p[1] / 0.7) as f32,
+                (p[2] / 0.7) as f32,
+            ) - 0.5)
+                * d
+        });
+        let mix = 0.55 + 1.6 * (crowns - 0.5) + 1.2 * clumps;
+        let s = Sample::plain(Family::Canopy, mix);
+        self.radiance_of(g0, fi, fj, &s, view3, n, false)
     }
 
     #[allow(clippy::too_many_arguments)]

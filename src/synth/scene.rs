@@ -14,6 +14,7 @@
 //! populated.
 
 use super::materials::Family;
+use super::params::SceneKind;
 use super::rng::{hash, Rng};
 
 /// Which way a street runs.
@@ -253,6 +254,10 @@ pub enum Surface {
     Sign,
     /// An air-conditioning unit on a facade (painted steel housing).
     Unit,
+    /// A closed mass of foliage drawn as an opaque spheroid with a ragged outline: a forested
+    /// hillside, the forest's interior or a dense shrub (leaves, sunlit or shaded; see
+    /// [`super::valley`]).
+    Foliage,
 }
 
 impl Surface {
@@ -264,7 +269,7 @@ impl Surface {
                 vec![s.wall, s.glass, s.roof, Family::Sign]
             }
             Surface::Kerb | Surface::LowWall => vec![Family::Concrete],
-            Surface::Hedge | Surface::Canopy(_) => vec![Family::Canopy],
+            Surface::Hedge | Surface::Canopy(_) | Surface::Foliage => vec![Family::Canopy],
             Surface::Trunk => vec![Family::Bark],
             Surface::Pole(f) => vec![f],
             Surface::Lamp => vec![Family::Lamp],
@@ -312,6 +317,11 @@ pub struct Town {
     pub primitives: Vec<Primitive>,
     /// 32-bit seed for textures.
     pub texture_seed: u32,
+    /// Largest radius of the route's rounded corners, m (the driven path takes
+    /// min(this, 0.45 × the shorter adjacent leg)): 14 in the town.
+    pub corner_radius: f64,
+    /// The valley's road and roadside layout when the scene is a valley (`None`: the town).
+    pub valley: Option<super::valley::Valley>,
 }
 
 /// Distance from point (x, y) to the segment a–b.
@@ -454,6 +464,8 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
         trees: Vec::new(),
         primitives: Vec::new(),
         texture_seed,
+        corner_radius: 14.0,
+        valley: None,
     };
     town.blocks = make_blocks(&mut rng, &town);
     populate(&mut rng, &mut town);
@@ -461,6 +473,15 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
 }
 
 impl Town {
+    /// Which kind of scene this is.
+    pub fn kind(&self) -> SceneKind {
+        if self.valley.is_some() {
+            SceneKind::Valley
+        } else {
+            SceneKind::Town
+        }
+    }
+
     /// The intersection point of grid node (ix, iy).
     pub fn node_point(&self, n: (usize, usize)) -> [f64; 2] {
         [self.xs[n.0].pos, self.ys[n.1].pos]

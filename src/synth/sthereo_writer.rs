@@ -257,6 +257,7 @@ fn write_world_json(
         "generator": "thermal-vpr synth",
         "version": env!("CARGO_PKG_VERSION"),
         "seed": p.seed,
+        "scene": p.scene,
         "params": p,
         "route_length_m": world.route_length(),
         "buildings": world.town.buildings.len(),

@@ -3,7 +3,8 @@
 //! pedestrians that differ from traversal to traversal.
 //!
 //! - Path: the route polyline with each 90° corner replaced by a circular arc of radius
-//!   R = min(14 m, 0.45 × the shorter adjacent leg), sampled every 0.25 m.
+//!   R = min(R_max, 0.45 × the shorter adjacent leg), R_max the scene's corner radius (14 m in
+//!   the town, 35 m in the valley), sampled every 0.25 m.
 //! - Lateral offset (right of the centre line, right-hand traffic): the centre of the chosen
 //!   lane ((k + ½)·lane width; on two-lane legs the lane is drawn per leg, with a lane change
 //!   on long legs with probability 0.35), plus a per-traversal bias of ±0.6 m and a slow
@@ -64,7 +65,7 @@ impl Path {
             let (d2, l2) = dir(pts[i], pts[i + 1]);
             let cross = d1[0] * d2[1] - d1[1] * d2[0];
             if cross.abs() > 0.5 {
-                radius[i] = 14.0f64.min(0.45 * l1.min(l2));
+                radius[i] = town.corner_radius.min(0.45 * l1.min(l2));
             }
         }
         let mut s_acc = 0.0;
@@ -506,19 +507,21 @@ pub fn plan(
             });
         }
     }
-    // Pedestrians on the route's sidewalks.
+    // Pedestrians on the route's sidewalks (in the valley, rarely, on the verge).
+    let p_walker = if town.valley.is_some() { 0.02 } else { 0.35 };
     let mut pedestrians = Vec::new();
     for (i, st) in legs.iter().enumerate() {
         let span = path.leg_span[i];
         let mut s = span.0 + rng.range(0.0, 30.0);
         while s < span.1 {
             for side in [-1.0f64, 1.0] {
-                if rng.chance(0.35) {
+                if rng.chance(p_walker) {
                     let (c, h) = path.at(s);
-                    let lat = st.carriage_half()
-                        + KERB
-                        + st.verge_w
-                        + rng.range(0.5, (st.sidewalk_w - 0.5).max(0.6));
+                    let u = rng.range(0.5, (st.sidewalk_w - 0.5).max(0.6));
+                    let lat = match &town.valley {
+                        Some(v) => v.asphalt_half() + u,
+                        None => st.carriage_half() + KERB + st.verge_w + u,
+                    };
                     let o = side * lat;
                     pedestrians.push(Pedestrian {
                         xy: [c[0] + o * h.sin(), c[1] - o * h.cos()],

@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 use crate::frame::ThermalFrame;
 
 use super::atlas::{compute_field, Atlas, ThermalField};
-use super::params::{TimeOfDay, WorldParams};
+use super::params::{SceneKind, TimeOfDay, WorldParams};
 use super::radiance::{BandTable, Radiometry};
 use super::raycast::Accel;
 use super::render::{render_radiance, TraversalScene};
@@ -52,7 +52,10 @@ impl World {
     /// Generates the world for `params` (no thermal state yet).
     pub fn generate(params: &WorldParams) -> Result<Self> {
         params.validate()?;
-        let town = generate(params.seed, params.length_m);
+        let town = match params.scene {
+            SceneKind::Town => generate(params.seed, params.length_m),
+            SceneKind::Valley => super::valley::generate(params.seed, params.length_m),
+        };
         if town.route_nodes.len() < 2 {
             return Err(Error::param(
                 "length_m",

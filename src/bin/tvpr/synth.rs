@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use thermal_vpr::synth::contact_sheet::{contact_sheet, SheetParams};
-use thermal_vpr::synth::{write_sthereo, Progress, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{write_sthereo, Progress, SceneKind, TimeOfDay, World, WorldParams};
 
 /// Arguments of `tvpr synth`.
 #[derive(clap::Args, Debug, Clone)]
@@ -23,6 +23,10 @@ pub struct SynthArgs {
     /// "params" field of a world.json); the other options override it.
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// The scene: town (a street grid) or valley (a two-lane road through forested hills)
+    /// [default: town, or the scene in --params].
+    #[arg(long)]
+    pub scene: Option<SceneKind>,
     /// Minimum route length in metres [default: 1500, or 1000 with --demo].
     #[arg(long)]
     pub length_m: Option<f64>,
@@ -94,6 +98,9 @@ impl SynthArgs {
         }
         if let Some(s) = self.seed {
             p.seed = s;
+        }
+        if let Some(k) = self.scene {
+            p.scene = k;
         }
         if let Some(l) = self.length_m {
             p.length_m = l;
@@ -181,7 +188,8 @@ fn generate(args: &SynthArgs, times: &[TimeOfDay]) -> thermal_vpr::Result<()> {
         let total: usize = summary.sequences.iter().map(|s| s.frames).sum();
         let render: f64 = summary.sequences.iter().map(|s| s.seconds).sum();
         eprintln!(
-            "world: {:.0} m route, {} buildings, {} trees, {} texels ({t_world:.1} s); thermal {:.1} s; {} frames in {:.1} s ({:.1} ms/frame)",
+            "world: {} scene, {:.0} m route, {} buildings, {} trees, {} texels ({t_world:.1} s); thermal {:.1} s; {} frames in {:.1} s ({:.1} ms/frame)",
+            params.scene,
             world.route_length(),
             world.town.buildings.len(),
             world.town.trees.len(),
