@@ -1,12 +1,13 @@
-//! Speed of the synthetic world: one 640×512 frame (visibility, shading, sensor), the sensor
-//! alone, the 16-bit PNG encoding, and a small world's precomputation.
+//! Speed of the synthetic world: one 640×512 frame (visibility, shading, sensor) of the town
+//! and of the valley, the sensor alone, the 16-bit PNG encoding, and a small world's
+//! precomputation.
 //!
 //! `cargo bench --bench synth` (uses every core rayon sees; the target is ≤ 50 ms per frame
 //! on 2 cores).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use thermal_vpr::synth::render::render_radiance;
-use thermal_vpr::synth::{TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{SceneKind, TimeOfDay, World, WorldParams};
 
 fn frames(c: &mut Criterion) {
     let world = World::generate(&WorldParams::demo(1)).expect("world");
@@ -24,6 +25,27 @@ fn frames(c: &mut Criterion) {
                 .expect("frame")
         })
     });
+    {
+        let valley = World::generate(&WorldParams {
+            scene: SceneKind::Valley,
+            ..WorldParams::demo(1)
+        })
+        .expect("valley");
+        let thermal = valley.thermal(&[TimeOfDay::Afternoon]).expect("thermal");
+        let trav = valley.traversal(TimeOfDay::Afternoon, 0);
+        let scene = valley.scene(&thermal, &trav).expect("scene");
+        let sensor = valley.sensor(&trav);
+        let n = trav.frames.len();
+        let mut i = 0usize;
+        c.bench_function("synth/frame_640x512_valley", |b| {
+            b.iter(|| {
+                i = (i + 37) % n;
+                valley
+                    .render_frame(&thermal, &scene, &sensor, &trav, i)
+                    .expect("frame")
+            })
+        });
+    }
     let radiance = render_radiance(&world, &thermal, &scene, &trav, n / 2);
     c.bench_function("synth/sensor_640x512", |b| {
         b.iter(|| sensor.expose(&radiance, 1.0, 3))

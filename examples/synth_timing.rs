@@ -1,7 +1,7 @@
 //! Development tool: times the stages of the synthetic world (wall clock and process CPU
 //! time, which stays meaningful on a shared machine).
 //!
-//! `cargo run --release --example synth_timing -- [length_m] [frames]`
+//! `cargo run --release --example synth_timing -- [length_m] [frames] [town|valley]`
 
 use std::time::Instant;
 
@@ -41,6 +41,9 @@ fn main() -> thermal_vpr::Result<()> {
     let frames: usize = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(20);
     let mut p = WorldParams::demo(1);
     p.length_m = length;
+    if let Some(k) = args.get(3) {
+        p.scene = k.parse()?;
+    }
     let world = stage("generate", || World::generate(&p))?;
     eprintln!(
         "  {} primitives, {} texels, {} grids",
