@@ -272,8 +272,6 @@ pub struct Valley {
     pub verge_w: f64,
     /// Zones of the right side (index 0) and the left side (index 1), in order along the road.
     pub sides: [Vec<Zone>; 2],
-    /// Farm yards' building footprints (for the ground: concrete aprons).
-    pub yards: Vec<[f64; 4]>,
     /// A random word for textures.
     pub salt: u32,
     index: PieceIndex,
@@ -430,8 +428,20 @@ impl Valley {
     }
 }
 
+/// The road as laid out by [`road`].
+struct RoadLayout {
+    /// The road's vertices V₀ … V_{m+1}.
+    road_points: Vec<[f64; 2]>,
+    /// The route's points S, V₁ … V_{m−1}, E.
+    route_points: Vec<[f64; 2]>,
+    /// The road's centre line.
+    pieces: Vec<Piece>,
+    /// Road arc lengths of S and E.
+    route_s: (f64, f64),
+}
+
 /// Lays out the road: vertices, pieces and the route's start and end.
-fn road(rng: &mut Rng, length_m: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<Piece>, (f64, f64)) {
+fn road(rng: &mut Rng, length_m: f64) -> RoadLayout {
     let dirs: [[f64; 2]; 4] = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
     let mut dir = rng.below(4);
     let mut turn_left = rng.chance(0.5);
@@ -488,7 +498,12 @@ fn road(rng: &mut Rng, length_m: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<Piec
     let s_start = ROAD_BEFORE;
     // The route's end: its distance along the road (straight parts and arcs as driven).
     let route_len = route_path_length(&route_pts);
-    (road_pts, route_pts, pieces, (s_start, s_start + route_len))
+    RoadLayout {
+        road_points: road_pts,
+        route_points: route_pts,
+        pieces,
+        route_s: (s_start, s_start + route_len),
+    }
 }
 
 /// The corner radius the driven path takes at interior vertex `i` of `pts` (0 if straight on).
@@ -820,7 +835,12 @@ fn push_hill(valley: &Valley, c: [f64; 2], a: f64, b: f64, prims: &mut Vec<Primi
 /// Generates the valley for `seed` with a route of at least `length_m` metres.
 pub fn generate(seed: u64, length_m: f64) -> Town {
     let mut rng = Rng::new(seed, 0x7a11e7);
-    let (road_points, route_points, pieces, route_s) = road(&mut rng, length_m);
+    let RoadLayout {
+        road_points,
+        route_points,
+        pieces,
+        route_s,
+    } = road(&mut rng, length_m);
     let lane_w = rng.range(3.0, 3.3);
     let shoulder_w = rng.range(0.3, 0.9);
     let gravel_w = rng.range(0.3, 0.7);
@@ -831,7 +851,7 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
     let left = zones(&mut rng, &pieces, road_len, &mut farms_left);
     let salt = rng.next_u64() as u32;
     let index = PieceIndex::new(&pieces);
-    let mut valley = Valley {
+    let valley = Valley {
         road_points,
         pieces,
         route_s,
@@ -840,7 +860,6 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
         gravel_w,
         verge_w,
         sides: [right, left],
-        yards: Vec::new(),
         salt,
         index,
     };
@@ -959,7 +978,6 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
             }
         }
     }
-    valley.yards = footprints.clone();
 
     // Forest: a jittered grid over the road's neighbourhood.
     let mut bb = [
