@@ -296,7 +296,9 @@ impl Primitive {
     }
 }
 
-/// The procedural town.
+/// The generated scene: the town's street grid, route and objects, or, with `valley` set, the
+/// valley's road and objects, its route laid out on the grid of its points' coordinates
+/// ([`super::valley`]).
 #[derive(Clone, Debug)]
 pub struct Town {
     /// Streets of constant x, sorted by position.
