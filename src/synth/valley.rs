@@ -1008,16 +1008,17 @@ pub fn generate(seed: u64, length_m: f64) -> Town {
             let keep = rng.chance(0.85);
             let x = bb[0] - reach + (i as f64 + jx) * cell;
             let y = bb[1] - reach + (j as f64 + jy) * cell;
-            if !keep || !near_route(x, y) || in_hill(x, y) {
+            if !keep {
                 continue;
             }
+            // The cheap tests first (the outcome is the same in any order).
             let Some(rp) = valley.locate(x, y) else {
                 continue;
             };
             let side = if rp.lat >= 0.0 { 0 } else { 1 };
             let start = valley.forest_start(side, rp.s);
             let a = rp.dist;
-            if a < start || a > start + FOREST_DEPTH {
+            if a < start || a > start + FOREST_DEPTH || !near_route(x, y) || in_hill(x, y) {
                 continue;
             }
             if noise2(gap_seed, (x / 45.0) as f32, (y / 45.0) as f32) < 0.22 {
@@ -1350,6 +1351,20 @@ mod tests {
                     p.shape,
                     v.asphalt_half()
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn short_and_long_routes_are_laid_out() {
+        for (seed, len) in [(1, 100.0), (2, 12_000.0)] {
+            let town = generate(seed, len);
+            let path = Path::new(&town);
+            assert!(path.length() >= len, "{len}: {}", path.length());
+            assert!(town.route_nodes.len() >= 2);
+            for w in town.route_nodes.windows(2) {
+                // Consecutive route points share a grid line (the leg runs along it).
+                assert!(w[0].0 == w[1].0 || w[0].1 == w[1].1, "{w:?}");
             }
         }
     }
