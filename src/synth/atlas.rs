@@ -434,7 +434,10 @@ impl Atlas {
         for p in &town.primitives {
             prim_grid.push(grids.len() as u32);
             let families = p.surface.families(&town.buildings);
-            let leafy = matches!(p.surface, Surface::Hedge | Surface::Canopy(_));
+            let leafy = matches!(
+                p.surface,
+                Surface::Hedge | Surface::Canopy(_) | Surface::Foliage
+            );
             match p.shape {
                 Shape::Box { lo, hi } => {
                     let faces: [BoxFace; 5] = [

@@ -22,6 +22,11 @@
 //! size l = 0.1 m), it sees their mean, and the leaf-scale deviation shrinks as the square root
 //! of their number, by min(1, l/f).
 //!
+//! A foliage mass (a forest's interior, a hillside) holds many crowns per texel; those that
+//! face the sun take more of it: their sunlit fraction is the texel's times an exposure
+//! 0.3 + 1.4·n (n value noise on the 6 m scale of crowns, mean 0.5, so the texel's mean is
+//! kept).
+//!
 //! At night DNI = 0: every leaf sits at T_sh and the texture is gone, by the physics.
 //!
 //! # Sunflecks
@@ -155,7 +160,9 @@ impl LeafLight {
     }
 
     /// The temperature of the leaf at `p` (m), `depth` march steps inside the crown, for sun
-    /// direction `sun` and pixel footprint `footprint` (m), with the traversal's leaf seed.
+    /// direction `sun` and pixel footprint `footprint` (m), with the traversal's leaf seed;
+    /// `exposure` scales the texel's sunlit fraction where crowns within it face the sun more
+    /// or less than its mean (1 in a single crown).
     #[allow(clippy::too_many_arguments)]
     pub fn leaf(
         &self,
@@ -165,8 +172,10 @@ impl LeafLight {
         depth: u8,
         sun: [f64; 3],
         footprint: f64,
+        exposure: f32,
     ) -> f32 {
-        let pf = self.sunlit_fraction() * (-DEPTH_SHADE * depth as f32).exp();
+        let pf = (self.sunlit_fraction() * exposure).clamp(0.0, 1.0)
+            * (-DEPTH_SHADE * depth as f32).exp();
         let mean = self.shaded + self.beam * 0.5 * pf;
         if self.beam <= 1e-4 {
             return mean;
@@ -254,7 +263,7 @@ mod tests {
         let (mut sum, mut sq, n) = (0.0f64, 0.0f64, 20_000);
         for i in 0..n {
             let p = [(i % 137) as f64 * 0.173, (i / 137) as f64 * 0.191, 5.0];
-            let t = day.leaf(&q, 9, p, 0, sun, 0.01) as f64;
+            let t = day.leaf(&q, 9, p, 0, sun, 0.01, 1.0) as f64;
             sum += t;
             sq += t * t;
         }
@@ -263,7 +272,7 @@ mod tests {
         assert!((mean - 301.5).abs() < 0.2, "{mean}");
         assert!(sd > 1.0, "leaf-scale texture by day: {sd} K");
         // A distant pixel sees the mean.
-        let far = day.leaf(&q, 9, [1.0, 2.0, 5.0], 0, sun, 10.0);
+        let far = day.leaf(&q, 9, [1.0, 2.0, 5.0], 0, sun, 10.0, 1.0);
         assert!((far - 301.5).abs() < 0.2, "{far}");
         let night = LeafLight {
             shaded: 295.0,
@@ -271,7 +280,7 @@ mod tests {
             beam: 0.0,
         };
         for i in 0..100 {
-            let t = night.leaf(&q, 9, [i as f64 * 0.07, 0.0, 5.0], 0, sun, 0.01);
+            let t = night.leaf(&q, 9, [i as f64 * 0.07, 0.0, 5.0], 0, sun, 0.01, 1.0);
             assert_eq!(t, 295.0);
         }
         // Sunflecks keep the mean: E[I − P] = 0.

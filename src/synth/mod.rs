@@ -13,7 +13,9 @@
 //!
 //! Pipeline (one module each):
 //! - [`scene`]: street grid, route, buildings, kerbs, trees, poles, lamps, signals, hedges;
-//! - [`ground`], [`facade`], [`pattern`]: material layout of the ground and the facades;
+//! - [`valley`]: the other scene: a two-lane road through forested hills, fields, farmsteads;
+//! - [`ground`], [`valley_ground`], [`facade`], [`pattern`]: material layout of the ground
+//!   (town and valley) and the facades;
 //! - [`sun`], [`weather`]: solar position and irradiance; air temperature, sky, wind;
 //! - [`materials`]: absorptance, emissivity, layered bodies, latent heat;
 //! - [`thermal`]: periodic solution of the surface energy balance per material;
@@ -60,6 +62,8 @@ pub mod sun;
 pub mod surface_water;
 pub mod thermal;
 pub mod traversal;
+pub mod valley;
+pub mod valley_ground;
 pub mod weather;
 pub mod world;
 
@@ -69,7 +73,7 @@ pub const MODEL_REVISION: u32 = 2;
 
 pub use climate::{Climate, ClimateName};
 pub use conditions::{Drive, SkyState, SurfaceState};
-pub use params::{CameraParams, TimeOfDay, WorldParams};
+pub use params::{CameraParams, SceneKind, TimeOfDay, WorldParams};
 pub use sensor::SensorParams;
 pub use sthereo_writer::{write_sthereo, Progress, SequenceSummary, WriteSummary};
 pub use sun::Site;
