@@ -16,7 +16,9 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use thermal_vpr::eval::condition_grid::{render_grid_markdown, run_grid, GridConfig};
+use thermal_vpr::eval::condition_grid::{
+    render_grid_markdown, render_sthereo_markdown, run_grid, run_sthereo_cell, GridConfig,
+};
 use thermal_vpr::eval::demo::DemoProgress;
 use thermal_vpr::eval::{StudyEvent, StudyProgress};
 use thermal_vpr::synth::Progress;
@@ -92,8 +94,15 @@ fn main() -> thermal_vpr::Result<()> {
     thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.md"), md.as_bytes())?;
     thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.json"), json.as_bytes())?;
     thermal_vpr::eval::heat_map::write_heat_map(&grid, &out.join("heatmap.png"))?;
+    let cell = run_sthereo_cell(&config, &log)?;
+    let md = render_sthereo_markdown(&cell);
+    print!("\n{md}");
+    let json = serde_json::to_string_pretty(&cell)
+        .map_err(|e| thermal_vpr::Error::format("sthereo-cell.json", e.to_string()))?;
+    thermal_vpr::atomic::write_bytes_atomic(&out.join("sthereo-cell.md"), md.as_bytes())?;
+    thermal_vpr::atomic::write_bytes_atomic(&out.join("sthereo-cell.json"), json.as_bytes())?;
     eprintln!(
-        "grid: {} cells in {:.0} s; {} frames rendered; wrote {}",
+        "grid and STheReO cell: {} cells in {:.0} s; {} frames rendered; wrote {}",
         grid.cells.len(),
         log.start.elapsed().as_secs_f64(),
         log.last.load(Ordering::Relaxed),

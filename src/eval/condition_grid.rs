@@ -40,7 +40,9 @@ use super::study::{ExtractorChoice, Study, TrainingSet, VocabularySource};
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::features::orb::OrbParams;
-use crate::synth::{Climate, ClimateName, Drive, SkyState, SurfaceState, TimeOfDay, WorldParams};
+use crate::synth::{
+    Climate, ClimateName, Drive, SceneKind, SkyState, SurfaceState, TimeOfDay, WorldParams,
+};
 use crate::vocabulary::TrainParams;
 
 /// The grid's rows.
@@ -280,6 +282,140 @@ impl GridConfig {
             .build()?
             .run(progress)
     }
+}
+
+/// The STheReO cell (see the module docs).
+#[derive(Clone, Copy, Debug)]
+pub struct SthereoCell;
+
+impl SthereoCell {
+    /// The test world: `base` (its seed and size) as the valley in `sthereo-august`.
+    pub fn world(base: &WorldParams) -> WorldParams {
+        WorldParams {
+            scene: SceneKind::Valley,
+            climate: Climate::named(ClimateName::SthereoAugust),
+            ..base.clone()
+        }
+    }
+
+    /// The training world: `base` (a town of another seed) in `sthereo-august`.
+    pub fn training_world(base: &WorldParams) -> WorldParams {
+        WorldParams {
+            scene: SceneKind::Town,
+            climate: Climate::named(ClimateName::SthereoAugust),
+            ..base.clone()
+        }
+    }
+
+    /// The database: 08:30 on day 1 and 18:00 on day 2.
+    pub fn database() -> [Drive; 2] {
+        [
+            Drive::new(1, TimeOfDay::Custom(8.5)),
+            Drive::new(2, TimeOfDay::Custom(18.0)),
+        ]
+    }
+
+    /// The queries: 23:15 on day 0.
+    pub fn query() -> Drive {
+        Drive::new(0, TimeOfDay::Custom(23.25))
+    }
+
+    /// The training drives of the vocabularies: 08:30 on day 1 and 23:15 on day 0 (as the
+    /// paper trains on KAIST's morning and night).
+    pub fn training_drives() -> [Drive; 2] {
+        [
+            Drive::new(1, TimeOfDay::Custom(8.5)),
+            Drive::new(0, TimeOfDay::Custom(23.25)),
+        ]
+    }
+
+    /// Every drive of the test world, database first.
+    pub fn drives() -> [Drive; 3] {
+        let [a, b] = Self::database();
+        [a, b, Self::query()]
+    }
+}
+
+/// The STheReO cell's result: the night queries against the morning and late afternoon, and
+/// the late afternoon against the morning on the same world.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SthereoCellResult {
+    /// 23:15 (day 0) against 08:30 (day 1) + 18:00 (day 2).
+    pub night: Vec<CellMeasure>,
+    /// Its query and database frames.
+    pub night_counts: (usize, usize),
+    /// 18:00 (day 2) against 08:30 (day 1).
+    pub afternoon_to_morning: Vec<CellMeasure>,
+    /// Its query and database frames.
+    pub afternoon_counts: (usize, usize),
+    /// The crate version and world model revision it ran with.
+    pub version: String,
+}
+
+/// The sequence prefix of the STheReO cell's valley.
+pub const STHEREO_PREFIX: &str = "sthereo";
+
+/// Runs the STheReO cell with `config`'s sizes, rows and vocabularies.
+pub fn run_sthereo_cell(
+    config: &GridConfig,
+    progress: &dyn DemoProgress,
+) -> Result<SthereoCellResult> {
+    let test = SthereoCell::world(&config.test_world);
+    let training = SthereoCell::training_world(&config.training_world);
+    let all = SthereoCell::drives();
+    let run = |queries: &[Drive], database: &[Drive]| {
+        config.study(
+            &test,
+            STHEREO_PREFIX,
+            &all,
+            queries,
+            database,
+            &training,
+            &SthereoCell::training_drives(),
+            progress,
+        )
+    };
+    let night = run(&[SthereoCell::query()], &SthereoCell::database())?;
+    let day = run(&[SthereoCell::database()[1]], &[SthereoCell::database()[0]])?;
+    Ok(SthereoCellResult {
+        night: measures(&night),
+        night_counts: (night.counts.queries, night.counts.database),
+        afternoon_to_morning: measures(&day),
+        afternoon_counts: (day.counts.queries, day.counts.database),
+        version: format!(
+            "thermal-vpr {} (world model {})",
+            env!("CARGO_PKG_VERSION"),
+            crate::synth::MODEL_REVISION
+        ),
+    })
+}
+
+/// The STheReO cell as a Markdown table.
+pub fn render_sthereo_markdown(r: &SthereoCellResult) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "The STheReO cell: the valley (seed 1) in sthereo-august; vocabularies on a town (seed 2)          at 08:30 d1 and 23:15 d0. Recall within 25 m; {}.\n",
+        r.version
+    );
+    let _ = writeln!(
+        s,
+        "| row | night 23:15 d0 → 08:30 d1 + 18:00 d2: top-1 / 5 / 10 | AUC | afternoon 18:00 d2 → morning 08:30 d1: top-1 / 5 / 10 | AUC |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
+    for (n, d) in r.night.iter().zip(&r.afternoon_to_morning) {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} / {:.3} / {:.3} | {:.3} | {:.3} / {:.3} / {:.3} | {:.3} |",
+            n.row, n.top1, n.top5, n.top10, n.pr_auc, d.top1, d.top5, d.top10, d.pr_auc
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n{} night queries against {} database frames; {} afternoon queries against {} morning frames.",
+        r.night_counts.0, r.night_counts.1, r.afternoon_counts.0, r.afternoon_counts.1
+    );
+    s
 }
 
 /// A row's measures in one cell, within 25 m (the study's main radius).

@@ -2,19 +2,21 @@
 //!
 //! [`Demo::run`] does, in order:
 //!
-//! 1. **evaluation world**: generates [`DemoConfig::world`] (a synthetic town, see
-//!    [`crate::synth`]) and writes its morning, afternoon and evening traversals in the
-//!    STheReO layout (`synth_morning`, `synth_afternoon`, `synth_evening`), or reuses them
-//!    from the cache;
+//! 1. **evaluation world**: generates [`DemoConfig::world`] (see [`crate::synth`]) and writes
+//!    its database and query drives in the STheReO layout (`synth_<drive>`), or reuses them
+//!    from the cache. By default ([`DemoConfig::standard`]) this is the STheReO cell
+//!    ([`SthereoCell`]): the valley in late August, 23:15 queries (day 0) against 08:30
+//!    (day 1) + 18:00 (day 2); [`DemoConfig::october`] is the original world, the town on one
+//!    mid-October day at 09:00, 15:00 and 20:00;
 //! 2. **training world**: likewise a separate town ([`DemoConfig::training_world`], another
-//!    seed) driven at [`DemoConfig::training_times`] (`train_<time>`), so the vocabulary
-//!    never sees the evaluation places, as the paper trains on KAIST and tests on Valley;
+//!    seed) on [`DemoConfig::training_drives`] (`train_<drive>`), so the vocabulary never
+//!    sees the evaluation places, as the paper trains on KAIST and tests on Valley;
 //! 3. **rows**: every classical preprocessor ([`DemoConfig::classical_rows`]: min-max, 1–99
 //!    percentile, Shin's affine, CLAHE, histogram equalisation) and, when a translator model
 //!    (`*.onnx`) is found in [`DemoConfig::models_dir`] and ONNX Runtime loads, its
 //!    translator rows ([`translator_rows`]); otherwise the outcome says why there are none;
-//! 4. **study**: [`Study`] with the evening traversal as queries and morning + afternoon as
-//!    the database, one frame per [`DemoConfig::sample_m`] metres, one vocabulary per row
+//! 4. **study**: [`Study`] with the query drives as queries and the database drives as the
+//!    database, one frame per [`DemoConfig::sample_m`] metres, one vocabulary per row
 //!    trained on the training world with the row's preprocessor (cached in `<cache>/vocab`).
 //!
 //! # Cache
@@ -33,6 +35,7 @@ use std::time::Instant;
 
 use twox_hash::XxHash3_64;
 
+use super::condition_grid::SthereoCell;
 use super::progress::StudyProgress;
 use super::report::render_table;
 use super::result::StudyResult;
@@ -59,10 +62,14 @@ pub const TRAIN_PREFIX: &str = "train";
 pub struct DemoConfig {
     /// The evaluation world (queries and database).
     pub world: WorldParams,
+    /// The query drives of the evaluation world.
+    pub queries: Vec<Drive>,
+    /// Its database drives.
+    pub database: Vec<Drive>,
     /// The training world (vocabularies); a different seed from `world`.
     pub training_world: WorldParams,
-    /// Times of day of the training traversals.
-    pub training_times: Vec<TimeOfDay>,
+    /// The training drives.
+    pub training_drives: Vec<Drive>,
     /// Vocabulary clustering parameters.
     pub vocabulary: TrainParams,
     /// At most this many training frames per vocabulary (evenly spread).
@@ -85,17 +92,21 @@ pub struct DemoConfig {
 }
 
 impl DemoConfig {
-    /// The size `tvpr demo` runs at: [`WorldParams::demo`] (a 1 km route, a frame about every
-    /// 2 m, 640×512) with seed 1 for evaluation and seed 2 for a 400 m training world driven in
-    /// the morning and the evening; k = 10, L = 4 vocabularies on at most 300 frames; 1000
-    /// features; models from `data/models`.
+    /// What `tvpr demo` runs: the STheReO cell ([`SthereoCell`]) at [`WorldParams::demo`]'s
+    /// size (a 1 km route, a frame about every 2 m, 640×512): the valley of seed 1 in
+    /// `sthereo-august`, 23:15 (day 0) queries against 08:30 (day 1) + 18:00 (day 2), and a
+    /// 400 m town of seed 2 in the same climate at 08:30 (day 1) and 23:15 (day 0) for the
+    /// vocabularies; k = 10, L = 4 vocabularies on at most 300 frames; 1000 features; models
+    /// from `data/models`.
     pub fn standard(cache_dir: impl Into<PathBuf>) -> Self {
         let mut training_world = WorldParams::demo(2);
         training_world.length_m = 400.0;
         Self {
-            world: WorldParams::demo(1),
-            training_world,
-            training_times: vec![TimeOfDay::Morning, TimeOfDay::Evening],
+            world: SthereoCell::world(&WorldParams::demo(1)),
+            queries: vec![SthereoCell::query()],
+            database: SthereoCell::database().to_vec(),
+            training_world: SthereoCell::training_world(&training_world),
+            training_drives: SthereoCell::training_drives().to_vec(),
             vocabulary: TrainParams {
                 k: 10,
                 depth: 4,
@@ -112,10 +123,32 @@ impl DemoConfig {
         }
     }
 
+    /// The original demo (`tvpr demo --world october`): the town of seed 1 on one mid-October
+    /// day (`october-dry`, day 0), evening (20:00) queries against morning (09:00) +
+    /// afternoon (15:00), and the 400 m town of seed 2 in the morning and the evening for the
+    /// vocabularies; otherwise as [`DemoConfig::standard`].
+    pub fn october(cache_dir: impl Into<PathBuf>) -> Self {
+        let mut training_world = WorldParams::demo(2);
+        training_world.length_m = 400.0;
+        Self {
+            world: WorldParams::demo(1),
+            queries: vec![TimeOfDay::Evening.into()],
+            database: vec![TimeOfDay::Morning.into(), TimeOfDay::Afternoon.into()],
+            training_world,
+            training_drives: vec![TimeOfDay::Morning.into(), TimeOfDay::Evening.into()],
+            ..Self::standard(cache_dir)
+        }
+    }
+
     /// A reduced size for tests: 320×256 frames, a 300 m evaluation route and a 200 m
     /// training route, k = 8, L = 3 vocabularies, 500 features, no translator rows.
     pub fn reduced(cache_dir: impl Into<PathBuf>) -> Self {
-        let mut c = Self::standard(cache_dir);
+        Self::standard(cache_dir).reduce()
+    }
+
+    /// This configuration at the reduced size of [`DemoConfig::reduced`].
+    pub fn reduce(self) -> Self {
+        let mut c = self;
         for (w, length) in [(&mut c.world, 300.0), (&mut c.training_world, 200.0)] {
             w.length_m = length;
             w.camera = w.camera.scaled(320, 256);
@@ -164,6 +197,10 @@ pub struct DemoOutcome {
     pub no_translator: Option<String>,
     /// Timings.
     pub timings: DemoTimings,
+    /// The evaluation world's scene.
+    pub scene: crate::synth::SceneKind,
+    /// Its climate.
+    pub climate: crate::synth::ClimateName,
 }
 
 impl DemoOutcome {
@@ -174,10 +211,14 @@ impl DemoOutcome {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "{} evening queries against {} morning + afternoon database frames (synthetic world, \
-             one frame per {} m); recall within {} m:\n",
+            "{} queries ({}) against {} database frames ({}); synthetic {} in {}, one frame per \
+             {} m; recall within {} m:\n",
             r.counts.queries,
+            r.settings.query,
             r.counts.database,
+            r.settings.database.join(" + "),
+            self.scene,
+            self.climate,
             r.settings.sample_m,
             r.settings.radii_m.first().copied().unwrap_or(0.0)
         );
@@ -236,8 +277,22 @@ impl Demo {
                 "the training world must differ from the evaluation world (another seed)",
             ));
         }
-        if config.training_times.is_empty() {
-            return Err(Error::param("training_times", "no time of day given"));
+        if config.training_drives.is_empty() {
+            return Err(Error::param("training_drives", "no training drive given"));
+        }
+        if config.queries.is_empty() || config.database.is_empty() {
+            return Err(Error::param(
+                "queries",
+                "the demo needs query and database drives",
+            ));
+        }
+        for d in config
+            .queries
+            .iter()
+            .chain(&config.database)
+            .chain(&config.training_drives)
+        {
+            d.validate()?;
         }
         if config.classical_rows.is_empty() && config.models_dir.is_none() {
             return Err(Error::param("classical_rows", "no row to evaluate"));
@@ -255,19 +310,15 @@ impl Demo {
         let c = &self.config;
         let start = Instant::now();
         std::fs::create_dir_all(&c.cache_dir).map_err(|e| Error::io(&c.cache_dir, e))?;
-        let (world_dir, world_cached) = cached_world(
-            &c.cache_dir,
-            &c.world,
-            &TimeOfDay::standard(),
-            EVAL_PREFIX,
-            progress,
-        )?;
+        let drives: Vec<Drive> = c.database.iter().chain(&c.queries).copied().collect();
+        let (world_dir, world_cached) =
+            cached_world(&c.cache_dir, &c.world, &drives, EVAL_PREFIX, progress)?;
         let world_s = start.elapsed().as_secs_f64();
         let t = Instant::now();
         let (training_dir, training_world_cached) = cached_world(
             &c.cache_dir,
             &c.training_world,
-            &c.training_times,
+            &c.training_drives,
             TRAIN_PREFIX,
             progress,
         )?;
@@ -290,9 +341,9 @@ impl Demo {
         let data = Dataset::open(&world_dir)?;
         let training_data = Dataset::open(&training_dir)?;
         let training_names: Vec<String> = c
-            .training_times
+            .training_drives
             .iter()
-            .map(|t| format!("{TRAIN_PREFIX}_{}", t.name()))
+            .map(|d| format!("{TRAIN_PREFIX}_{}", d.name()))
             .collect();
         let training = TrainingSet::from_dataset(&training_data, &training_names)?
             .with_params(c.vocabulary.clone())
@@ -301,11 +352,16 @@ impl Demo {
             .with_cache_dir(c.cache_dir.join("vocab"));
         let mut builder = Study::builder()
             .dataset(&data)
-            .query(format!("{EVAL_PREFIX}_evening"))
-            .database([
-                format!("{EVAL_PREFIX}_morning"),
-                format!("{EVAL_PREFIX}_afternoon"),
-            ])
+            .queries(
+                c.queries
+                    .iter()
+                    .map(|d| format!("{EVAL_PREFIX}_{}", d.name())),
+            )
+            .database(
+                c.database
+                    .iter()
+                    .map(|d| format!("{EVAL_PREFIX}_{}", d.name())),
+            )
             .rows(rows)
             .vocabulary(VocabularySource::Train(training))
             .extractor(ExtractorChoice::native(
@@ -319,6 +375,8 @@ impl Demo {
         let result = builder.build()?.run(progress)?;
         let study_s = t.elapsed().as_secs_f64();
         Ok(DemoOutcome {
+            scene: c.world.scene,
+            climate: c.world.climate.name,
             result,
             world_dir,
             training_dir,

@@ -1,7 +1,9 @@
-//! `tvpr demo`: the Table 1 study on the synthetic world (see `thermal_vpr::eval::demo`):
-//! generates or reuses the evaluation and training worlds, evaluates every classical
-//! preprocessor and, when a model is in `data/models/`, the translator rows; prints the table
-//! and writes the report files.
+//! `tvpr demo`: the Table 1 study on the synthetic world (see `thermal_vpr::eval::demo`), by
+//! default on the STheReO cell (the valley in late August, 23:15 queries against 08:30 +
+//! 18:00), or on the original mid-October town with `--world october`: generates or reuses
+//! the evaluation and training worlds, evaluates every classical preprocessor and, when a
+//! model is in `data/models/`, the translator rows; prints the table and writes the report
+//! files.
 
 use std::path::PathBuf;
 
@@ -28,6 +30,11 @@ pub struct Args {
     /// The reduced size of the tests (320x256 frames, 300 m route): a quick look.
     #[arg(long)]
     quick: bool,
+    /// Which world: sthereo (the STheReO cell: the valley in late August, 23:15 queries
+    /// against 08:30 + 18:00 on other days) or october (the original town on one
+    /// mid-October day, 20:00 queries against 09:00 + 15:00).
+    #[arg(long, value_enum, default_value_t = DemoWorld::Sthereo)]
+    world: DemoWorld,
     /// Worker threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
@@ -37,6 +44,15 @@ pub struct Args {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+}
+
+/// The demo's worlds.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum DemoWorld {
+    /// The STheReO cell.
+    Sthereo,
+    /// The original mid-October town.
+    October,
 }
 
 struct DemoBars(Bars);
@@ -68,11 +84,13 @@ impl DemoProgress for DemoBars {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let mut config = if args.quick {
-        DemoConfig::reduced(&args.cache)
-    } else {
-        DemoConfig::standard(&args.cache)
+    let mut config = match args.world {
+        DemoWorld::Sthereo => DemoConfig::standard(&args.cache),
+        DemoWorld::October => DemoConfig::october(&args.cache),
     };
+    if args.quick {
+        config = config.reduce();
+    }
     config.models_dir = Some(args.models.clone());
     config.threads = args.threads;
     config.translator = TranslatorOptions {
