@@ -34,11 +34,25 @@ fn reduced_demo_gives_a_sane_table_and_reuses_its_cache() {
             "{}",
             row.label
         );
+        // Every database frame (08:30 and 18:00) has features, and a query without features
+        // is a query without results.
+        let f = &row.features;
+        assert_eq!(f.database_without_features, 0, "{}: {f:?}", row.label);
+        assert!(f.mean_database > 50.0, "{}: {f:?}", row.label);
         assert!(
-            row.features.mean_query > 50.0,
-            "{}: {:?}",
+            f.queries_without_results >= f.queries_without_features,
+            "{}: {f:?}",
+            row.label
+        );
+        // The queries are humid 23:15 frames, low in contrast: at the reduced size (320×256)
+        // min-max leaves 2 of 132 featureless and Shin 11, while percentile, CLAHE and histeq
+        // leave none (the STheReO cell, see the issue-14 note). Asserted: most queries have
+        // features.
+        assert!(
+            f.queries_without_features * 2 < r.counts.queries,
+            "{}: {f:?} of {} queries",
             row.label,
-            row.features
+            r.counts.queries
         );
         for rr in &row.radii {
             let v = &rr.recall.recall;

@@ -8,7 +8,11 @@
 //! this check fails today (below), which would hide every other result of a CI run:
 //! `TVPR_SYNTH_PHENOMENON=1 cargo test --release --test synth_phenomenon -- --ignored --nocapture`.
 //!
-//! **It currently fails**: on 12 December 2026 it measured 0.722 (afternoon → morning) and
+//! **Its 25-point target was withdrawn by issue 14** (the world as built was one dry October
+//! day, not STheReO's conditions; the study over conditions is `examples/condition_grid.rs`).
+//! The check is kept, gated as before, as the record of that diagnosis.
+//!
+//! **It failed**: on 12 December 2026 it measured 0.722 (afternoon → morning) and
 //! 0.709 (evening → morning + afternoon), a gap of 1.3 points against the 25 asked for; see
 //! `data/README.md`, "The synthetic world". Its diagnostics say why: the features at the sky
 //! line find the evening's place as well as the afternoon's (0.684 and 0.654 on their own),

@@ -155,6 +155,46 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_heat_map_has_one_panel_per_row_and_decodes() {
+        use crate::eval::condition_grid::{grid_cells, CellMeasure, CellResult};
+        let rows = vec!["minmax".to_string(), "clahe".to_string(), "shin".to_string()];
+        let cells = grid_cells()
+            .into_iter()
+            .map(|cell| CellResult {
+                time: cell.time(),
+                cell,
+                sequence: "s".into(),
+                queries: 10,
+                database: 20,
+                same_drive_as: None,
+                measures: rows
+                    .iter()
+                    .map(|r| CellMeasure {
+                        row: r.clone(),
+                        top1: cell.hour / 24.0,
+                        top5: 0.5,
+                        top10: 0.6,
+                        pr_auc: 0.3,
+                        mean_query_features: 100.0,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let g = GridResult {
+            cells,
+            rows,
+            database: Vec::new(),
+            training: Vec::new(),
+            seeds: (1, 2),
+            version: "test".into(),
+        };
+        let png = render_heat_map_png(&g).unwrap();
+        let img = image::load_from_memory(&png).unwrap();
+        // Two panels side by side, two rows of panels for three rows.
+        assert!(img.width() > 1000 && img.height() > 600, "{}x{}", img.width(), img.height());
+    }
+
+    #[test]
     fn colours_run_from_blue_to_yellow() {
         assert_eq!(colour(0.0), RGBColor(30, 30, 110));
         assert_eq!(colour(1.0), RGBColor(250, 230, 60));
