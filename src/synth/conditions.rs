@@ -182,13 +182,13 @@ impl Drive {
             ));
         }
         match self.sky {
-            SkyState::Overcast { base_m } if !(base_m >= 50.0 && base_m <= 3000.0) => {
+            SkyState::Overcast { base_m } if !(50.0..=3000.0).contains(&base_m) => {
                 return Err(Error::param(
                     "sky",
                     format!("overcast base {base_m} m is not in 50..=3000 (a low cloud)"),
                 ))
             }
-            SkyState::Fog { visibility_m } if !(visibility_m >= 20.0 && visibility_m < 1000.0) => {
+            SkyState::Fog { visibility_m } if !(20.0..1000.0).contains(&visibility_m) => {
                 return Err(Error::param(
                     "sky",
                     format!("fog visibility {visibility_m} m is not in 20..1000"),
@@ -442,6 +442,7 @@ impl History {
         };
         for j in 0..HISTORY_DAYS {
             let day = first + j as i32;
+            #[allow(clippy::needless_range_loop)] // k indexes the samples of several arrays
             for k in 0..n {
                 let hour = sample_hour(k);
                 // Noon-to-noon interpolation of the mean, the range and the vapour.

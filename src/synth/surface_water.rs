@@ -174,8 +174,8 @@ pub fn solve(
         let w = &weather[i];
         let mut a = t_lin(i) as f64;
         if let Some(j0) = first_active {
-            for j in j0..i {
-                a += kernel.r[i - j] * q[j];
+            for (j, &qj) in q.iter().enumerate().take(i).skip(j0) {
+                a += kernel.r[i - j] * qj;
             }
         }
         let rain = w.rain * texel.exposure;
@@ -272,7 +272,7 @@ mod tests {
             };
             20
         ];
-        let t_lin = vec![(14.0 + KELVIN) as f32; 20];
+        let t_lin = [(14.0 + KELVIN) as f32; 20];
         let texel = Texel {
             psi: 1.0,
             exposure: 1.0,
@@ -285,7 +285,7 @@ mod tests {
         // 10 h of dew at most at the physical limit (≈ 0.08 mm/h).
         assert!(w < 0.8, "{w}");
         // Above the dew point nothing happens.
-        let warm = vec![(19.0 + KELVIN) as f32; 20];
+        let warm = [(19.0 + KELVIN) as f32; 20];
         let (t2, w2) = solve(&k, &texel, 0, &mut |i| warm[i], &weather, 293.15);
         assert_eq!((t2, w2), (warm[19], 0.0));
     }
@@ -316,7 +316,7 @@ mod tests {
             };
             20
         ]);
-        let t_lin = vec![(28.0 + KELVIN) as f32; 24];
+        let t_lin = [(28.0 + KELVIN) as f32; 24];
         let texel = Texel {
             psi: 1.0,
             exposure: 1.0,

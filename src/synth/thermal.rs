@@ -341,7 +341,7 @@ fn inverse_real_dft(spec: &[Complex64], n: usize, range: std::ops::Range<i64>) -
         })
         .collect();
     // The Nyquist term of a real sequence is real.
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         full[n / 2].im = 0.0;
     }
     rustfft::FftPlanner::new()
