@@ -11,7 +11,8 @@
 //! - the region: rows above 230 (the horizon of a level camera with STheReO's intrinsics is at
 //!   row 266), without the sky (pixels below the frame's 30th percentile of that region's
 //!   range plus 25 % of it: the cold sky);
-//! - its high-pass σ: the robust σ (1.4826·MAD) of each pixel minus its 5×5 mean, counts;
+//! - its high-pass σ: the robust σ (1.4826·MAD) of each pixel minus its 5×5 mean, counts,
+//!   averaged over the frames whose region is not empty;
 //! - the share of ORB features (ORB-SLAM's selection, 1000 per frame, min–max frames) whose
 //!   keypoints fall in the region, and their number per frame.
 
@@ -60,6 +61,7 @@ fn main() -> thermal_vpr::Result<()> {
     for dir in std::env::args().skip(1).map(PathBuf::from) {
         let list = frames(&dir);
         let (mut share, mut sigma, mut feats, mut fshare) = (0.0, 0.0, 0.0, 0.0);
+        let mut with_region = 0usize;
         for p in &list {
             let f = ThermalFrame::load(p)?;
             let (w, h) = (f.width() as usize, f.height() as usize);
@@ -89,7 +91,11 @@ fn main() -> thermal_vpr::Result<()> {
                 }
             }
             share += n_in as f64 / (w * h) as f64;
-            sigma += robust_sigma(hp);
+            // A frame whose region is empty (no pixel above the sky bound) has no σ.
+            if !hp.is_empty() {
+                sigma += robust_sigma(hp);
+                with_region += 1;
+            }
             let g = Rescale::MinMax.apply(&f)?;
             let feat = orb.extract(&g)?;
             let k = feat
@@ -102,11 +108,12 @@ fn main() -> thermal_vpr::Result<()> {
         }
         let n = list.len().max(1) as f64;
         println!(
-            "| {} ({} frames) | {:.3} | {:.1} | {:.0} | {:.3} |",
+            "| {} ({} frames, {} with a region) | {:.3} | {:.1} | {:.0} | {:.3} |",
             dir.display(),
             list.len(),
+            with_region,
             share / n,
-            sigma / n,
+            sigma / with_region.max(1) as f64,
             feats / n,
             fshare / n
         );

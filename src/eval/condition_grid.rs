@@ -395,7 +395,8 @@ pub fn render_sthereo_markdown(r: &SthereoCellResult) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "The STheReO cell: the valley (seed 1) in sthereo-august; vocabularies on a town (seed 2)          at 08:30 d1 and 23:15 d0. Recall within 25 m; {}.\n",
+        "The STheReO cell: the valley (seed 1) in sthereo-august; vocabularies on a town (seed 2) \
+         at 08:30 d1 and 23:15 d0. Recall within 25 m; {}.\n",
         r.version
     );
     let _ = writeln!(
