@@ -157,7 +157,11 @@ mod tests {
     #[test]
     fn the_heat_map_has_one_panel_per_row_and_decodes() {
         use crate::eval::condition_grid::{grid_cells, CellMeasure, CellResult};
-        let rows = vec!["minmax".to_string(), "clahe".to_string(), "shin".to_string()];
+        let rows = vec![
+            "minmax".to_string(),
+            "clahe".to_string(),
+            "shin".to_string(),
+        ];
         let cells = grid_cells()
             .into_iter()
             .map(|cell| CellResult {
@@ -191,7 +195,12 @@ mod tests {
         let png = render_heat_map_png(&g).unwrap();
         let img = image::load_from_memory(&png).unwrap();
         // Two panels side by side, two rows of panels for three rows.
-        assert!(img.width() > 1000 && img.height() > 600, "{}x{}", img.width(), img.height());
+        assert!(
+            img.width() > 1000 && img.height() > 600,
+            "{}x{}",
+            img.width(),
+            img.height()
+        );
     }
 
     #[test]
