@@ -289,7 +289,9 @@ fn bad_settings_are_typed_errors() {
     };
     assert!(base().build().is_ok());
     let msg = |r: thermal_vpr::Result<Study>| r.unwrap_err().to_string();
-    assert!(msg(base().database(["valley_evening"]).build()).contains("both the query"));
+    assert!(
+        msg(base().database(["valley_evening"]).build()).contains("is both a query and a database")
+    );
     assert!(msg(base().query("valley_noon").build()).contains("valley_noon"));
     assert!(msg(base().preprocessors(["minmax"]).build()).contains("two rows"));
     assert!(msg(base().top_n([0]).build()).contains("top_n"));
