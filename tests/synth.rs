@@ -17,28 +17,10 @@ fn tiny(seed: u64) -> WorldParams {
     p
 }
 
+mod common;
+
 fn pngs(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v = Vec::new();
-    for seq in std::fs::read_dir(dir).unwrap() {
-        let seq = seq.unwrap().path();
-        let img = seq.join("image").join("stereo_thermal_14_left");
-        if !img.is_dir() {
-            continue;
-        }
-        for f in std::fs::read_dir(&img).unwrap() {
-            let f = f.unwrap().path();
-            v.push((
-                format!(
-                    "{}/{}",
-                    seq.file_name().unwrap().to_string_lossy(),
-                    f.file_name().unwrap().to_string_lossy()
-                ),
-                std::fs::read(&f).unwrap(),
-            ));
-        }
-    }
-    v.sort();
-    v
+    common::synth_pngs(dir)
 }
 
 #[test]

@@ -16,22 +16,14 @@ fn small_valley(seed: u64, length_m: f64) -> WorldParams {
     p
 }
 
+mod common;
+
+/// The frames' bytes, in name order.
 fn pngs(dir: &Path) -> Vec<Vec<u8>> {
-    let mut names = Vec::new();
-    for seq in std::fs::read_dir(dir).unwrap() {
-        let img = seq
-            .unwrap()
-            .path()
-            .join("image")
-            .join("stereo_thermal_14_left");
-        if img.is_dir() {
-            for f in std::fs::read_dir(&img).unwrap() {
-                names.push(f.unwrap().path());
-            }
-        }
-    }
-    names.sort();
-    names.iter().map(|f| std::fs::read(f).unwrap()).collect()
+    common::synth_pngs(dir)
+        .into_iter()
+        .map(|(_, b)| b)
+        .collect()
 }
 
 #[test]

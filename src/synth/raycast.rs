@@ -300,17 +300,7 @@ impl Accel {
                         seen[nseen] = id;
                         nseen += 1;
                     }
-                    let a = t0.max(0.0);
-                    let b = t1.min(tmax);
-                    let mid = (a + b) * 0.5;
-                    let m = [o[0] + d[0] * mid, o[1] + d[1] * mid, o[2] + d[2] * mid];
-                    let n = noise3(
-                        seed ^ 0xcafe,
-                        (m[0] / 0.9) as f32,
-                        (m[1] / 0.9) as f32,
-                        (m[2] / 0.9) as f32,
-                    ) as f64;
-                    trans *= (-CANOPY_EXTINCTION * (b - a) * (0.4 + 1.2 * n)).exp();
+                    trans *= canopy_segment_transmission(seed, o, d, t0.max(0.0), t1.min(tmax));
                     if trans < 0.01 {
                         blocked = true;
                         return true;
@@ -422,6 +412,22 @@ impl Accel {
     }
 }
 
+/// Transmission of a canopy along the ray `o + t·d` for `t` in `[a, b]`: Beer–Lambert with
+/// [`CANOPY_EXTINCTION`] scaled by `0.4 + 1.2·n`, `n` the 3-D value noise (0.9 m cells) at
+/// the segment's midpoint, so that crowns are patchy.
+#[inline]
+fn canopy_segment_transmission(seed: u32, o: [f64; 3], d: [f64; 3], a: f64, b: f64) -> f64 {
+    let mid = (a + b) * 0.5;
+    let m = [o[0] + d[0] * mid, o[1] + d[1] * mid, o[2] + d[2] * mid];
+    let n = noise3(
+        seed ^ 0xcafe,
+        (m[0] / 0.9) as f32,
+        (m[1] / 0.9) as f32,
+        (m[2] / 0.9) as f32,
+    ) as f64;
+    (-CANOPY_EXTINCTION * (b - a) * (0.4 + 1.2 * n)).exp()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -509,16 +515,7 @@ mod tests {
             if p.opaque() {
                 return 0.0;
             }
-            let (a, b) = (t0.max(0.0), t1.min(tmax));
-            let mid = (a + b) * 0.5;
-            let m = [o[0] + d[0] * mid, o[1] + d[1] * mid, o[2] + d[2] * mid];
-            let n = noise3(
-                seed ^ 0xcafe,
-                (m[0] / 0.9) as f32,
-                (m[1] / 0.9) as f32,
-                (m[2] / 0.9) as f32,
-            ) as f64;
-            trans *= (-CANOPY_EXTINCTION * (b - a) * (0.4 + 1.2 * n)).exp();
+            trans *= canopy_segment_transmission(seed, o, d, t0.max(0.0), t1.min(tmax));
         }
         if trans < 0.01 {
             0.0

@@ -67,3 +67,29 @@ pub fn drive_frames() -> Vec<PathBuf> {
     assert_eq!(frames.len(), 100, "expected 100 numbered drive frames");
     frames
 }
+
+/// Every frame PNG that the synthetic world wrote under `dir` (one folder per sequence, the
+/// STheReO layout), as (`sequence/file name`, bytes), sorted by name.
+pub fn synth_pngs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    for seq in std::fs::read_dir(dir).unwrap() {
+        let seq = seq.unwrap().path();
+        let img = seq.join("image").join("stereo_thermal_14_left");
+        if !img.is_dir() {
+            continue;
+        }
+        for f in std::fs::read_dir(&img).unwrap() {
+            let f = f.unwrap().path();
+            v.push((
+                format!(
+                    "{}/{}",
+                    seq.file_name().unwrap().to_string_lossy(),
+                    f.file_name().unwrap().to_string_lossy()
+                ),
+                std::fs::read(&f).unwrap(),
+            ));
+        }
+    }
+    v.sort();
+    v
+}
