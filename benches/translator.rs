@@ -45,6 +45,7 @@ fn bench(c: &mut Criterion) {
             height: h,
             width: w,
             range: (-1.0, 1.0),
+            top_crop: None,
         };
         pre.bench_function(format!("640x512->{h}x{w}"), |b| {
             b.iter(|| frame_to_input(&frame, &layout))

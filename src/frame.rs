@@ -211,6 +211,18 @@ impl ThermalFrame {
         self.data
     }
 
+    /// The frame's top `rows` rows (all of them when `rows` ≥ the height; at least one), as a
+    /// new frame of the same bit depth: the top crop a translator model may ask for.
+    pub fn top_rows(&self, rows: u32) -> ThermalFrame {
+        let rows = rows.clamp(1, self.height);
+        ThermalFrame {
+            width: self.width,
+            height: rows,
+            bit_depth: self.bit_depth,
+            data: self.data[..rows as usize * self.width as usize].to_vec(),
+        }
+    }
+
     /// The smallest and largest count.
     pub fn min_max(&self) -> (u16, u16) {
         crate::preprocess::stats::min_max(&self.data)

@@ -17,7 +17,7 @@ use thermal_vpr::preprocess::translator::{
     frame_to_input, seeded_style, ModelKind, OnnxRuntime, Translator,
 };
 use thermal_vpr::preprocess::{
-    PreprocessSpec, Preprocessor, Rescale, Role, StyleChoice, TranslatorOptions,
+    ExecutionDevice, PreprocessSpec, Preprocessor, Rescale, Role, StyleChoice, TranslatorOptions,
 };
 use thermal_vpr::{Error, ThermalFrame};
 
@@ -484,6 +484,94 @@ fn symmetric_translates_both_roles_asymmetric_only_queries() {
         .for_role(Role::Query)
         .name()
         .starts_with("translator:invert.onnx"));
+}
+
+#[test]
+fn a_top_crop_model_sees_and_gives_only_the_top_rows() {
+    // 32 × 32 frame whose bottom 12 rows (a "hood") are far hotter than the scene above.
+    let mut f = frame(32, 32).into_counts();
+    for v in &mut f[20 * 32..] {
+        *v = 16_000;
+    }
+    let f = ThermalFrame::new(32, 32, 16, f).unwrap();
+    let t = load("invert_topcrop.onnx", StyleChoice::Default).unwrap();
+    assert_eq!(t.info().layout.top_crop, Some(0.625));
+    assert_eq!(t.info().layout.kept_rows(32), 20);
+    let img = t.apply(&f).unwrap();
+    assert_eq!(img.dimensions(), (32, 20));
+    // y = −x of the top 20 rows, min-max normalised on their own: the hood sets nothing.
+    let top = Rescale::MinMax.apply(&f.top_rows(20)).unwrap();
+    for (&t, &m) in img.as_raw().iter().zip(top.as_raw()) {
+        assert!((i32::from(t) - (255 - i32::from(m))).abs() <= 1);
+    }
+    // A frame shorter than the crop's rows keeps the fraction of its own height.
+    assert_eq!(t.apply(&frame(32, 16)).unwrap().dimensions(), (32, 10));
+}
+
+#[test]
+fn translations_are_cached_by_model_style_and_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let cached = |style: StyleChoice| {
+        Translator::load(
+            models().join("munit_gray.onnx"),
+            &style,
+            &TranslatorOptions {
+                cache_dir: Some(dir.path().to_path_buf()),
+                ..options()
+            },
+        )
+        .unwrap()
+    };
+    let uncached = load("munit_gray.onnx", StyleChoice::Default).unwrap();
+    let t = cached(StyleChoice::Default);
+    let folder = t.cache().unwrap().dir().to_path_buf();
+    assert!(folder.join("key.txt").is_file());
+    let f = frame(160, 120);
+    let first = t.apply(&f).unwrap();
+    assert_eq!(first, uncached.apply(&f).unwrap());
+    let entries = |d: &Path| {
+        std::fs::read_dir(d)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().path().extension() == Some("png".as_ref()))
+            .count()
+    };
+    assert_eq!(entries(&folder), 1);
+    // The entry is what a second translator of the same model and style returns: overwrite it
+    // with a marker image and the marker comes back, untranslated.
+    let entry = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension() == Some("png".as_ref()))
+        .unwrap();
+    let marker = image::GrayImage::from_pixel(160, 120, image::Luma([7]));
+    marker.save(&entry).unwrap();
+    assert_eq!(cached(StyleChoice::Default).apply(&f).unwrap(), marker);
+    // Another style is another folder; another frame another entry.
+    let other = cached(StyleChoice::Seed(3));
+    assert_ne!(other.cache().unwrap().dir(), folder);
+    assert_ne!(other.apply(&f).unwrap(), marker);
+    t.apply(&frame(160, 121)).unwrap();
+    assert_eq!(entries(&folder), 2);
+}
+
+#[test]
+fn cuda_on_a_cpu_build_of_onnx_runtime_is_a_clear_error() {
+    // The fetched library is the CPU build: asking for CUDA must fail, never fall back.
+    let result = Translator::load(
+        models().join("munit_gray.onnx"),
+        &StyleChoice::Default,
+        &TranslatorOptions {
+            device: ExecutionDevice::Cuda { device_id: 0 },
+            ..options()
+        },
+    );
+    if std::env::var_os("THERMAL_VPR_EXPECT_CUDA").is_some() {
+        // On a machine with the GPU build and a GPU (the device check), CUDA must work.
+        let t = result.unwrap();
+        assert_eq!(t.apply(&frame(160, 120)).unwrap().dimensions(), (160, 120));
+        return;
+    }
+    assert_model_error(result, "munit_gray.onnx", "cannot run on cuda");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -27,7 +27,10 @@
 //! identical. A world is generated into a `<folder>.partial-<pid>` sibling and renamed into
 //! place when complete, so an interrupted run never leaves a folder that looks finished.
 //! Vocabularies are cached by [`TrainingSet::with_cache_dir`] (keyed by the frames' paths,
-//! sizes and modification times among others), so a reused world also reuses them.
+//! sizes and modification times among others), so a reused world also reuses them, and
+//! translated frames in `<cache>/translations` (keyed by the model, the style and the frame:
+//! [`TranslationCache`](crate::preprocess::translator::TranslationCache)), so a rerun
+//! translates nothing and the asymmetric row reuses the symmetric row's queries.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -83,7 +86,8 @@ pub struct DemoConfig {
     /// Where translator models are looked for (`*.onnx`, this folder and its subfolders);
     /// `None`: no translator rows.
     pub models_dir: Option<PathBuf>,
-    /// ONNX Runtime options for translator rows.
+    /// ONNX Runtime options for translator rows; [`DemoConfig::standard`] caches translated
+    /// frames in `<cache>/translations` (see [`TranslationCache`](crate::preprocess::translator::TranslationCache)).
     pub translator: TranslatorOptions,
     /// The cache folder (worlds and vocabularies).
     pub cache_dir: PathBuf,
@@ -99,6 +103,7 @@ impl DemoConfig {
     /// vocabularies; k = 10, L = 4 vocabularies on at most 300 frames; 1000 features; models
     /// from `data/models`.
     pub fn standard(cache_dir: impl Into<PathBuf>) -> Self {
+        let cache_dir: PathBuf = cache_dir.into();
         let mut training_world = WorldParams::demo(2);
         training_world.length_m = 400.0;
         Self {
@@ -117,8 +122,11 @@ impl DemoConfig {
             features: 1000,
             classical_rows: DEMO_CLASSICAL_ROWS.iter().map(|s| s.to_string()).collect(),
             models_dir: Some(PathBuf::from("data/models")),
-            translator: TranslatorOptions::default(),
-            cache_dir: cache_dir.into(),
+            translator: TranslatorOptions {
+                cache_dir: Some(cache_dir.join("translations")),
+                ..TranslatorOptions::default()
+            },
+            cache_dir,
             threads: None,
         }
     }

@@ -24,7 +24,7 @@ pub use rescale::Rescale;
 pub use role::{PreprocessorPair, Role};
 pub use shin::{AffineEstimator, ReferenceStats, ShinAffine};
 pub use spec::{PreprocessSpec, ShinReference, StyleChoice, TranslatorMode};
-pub use translator::TranslatorOptions;
+pub use translator::{ExecutionDevice, TranslatorOptions};
 
 use crate::error::Result;
 use crate::frame::{GrayImage, ThermalFrame};

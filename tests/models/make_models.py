@@ -16,6 +16,8 @@ none of these packages. Models (opset 17, IR 8, a few KB each):
   munit_gray_512x640.onnx  munit_gray's graph at 512x640 (the bench model; no reference)
   cyclegan_gray.onnx   x [1,1,64,80] -> y; Conv/Relu/Conv/Tanh, no style input
   invert.onnx          x [1,1,24,32] -> y = -x (mode tests: its output is predictable)
+  invert_topcrop.onnx  x [1,1,20,32] -> y = -x with thermal_vpr.top_crop = 0.625 (the top 20
+                       of 32 rows: the top-crop tests)
   dynamic_meta.onnx    x [1,1,H,W] symbolic, metadata height=24 width=32 -> y = -x
   dynamic_nometa.onnx  the same without metadata (must be refused)
   nan.onnx             x [1,1,16,16] -> y = sqrt(|x| - 2) (NaN everywhere)
@@ -224,6 +226,8 @@ def main() -> None:
     save(cyclegan_like(1, 64, 80, 3), "cyclegan_gray.onnx")
     neg = [helper.make_node("Neg", ["x"], ["y"])]
     save(unary(neg, [1, 1, 24, 32], [1, 1, 24, 32]), "invert.onnx")
+    save(unary(neg, [1, 1, 20, 32], [1, 1, 20, 32], metadata={"thermal_vpr.top_crop": "0.625"}),
+         "invert_topcrop.onnx")
     dyn_md = {"thermal_vpr.kind": "cyclegan", "thermal_vpr.channels": 1,
               "thermal_vpr.height": 24, "thermal_vpr.width": 32}
     save(unary(neg, [1, 1, "H", "W"], [1, 1, "H", "W"], metadata=dyn_md), "dynamic_meta.onnx")

@@ -15,6 +15,7 @@ from thermal_translator.data import (
     read_frame,
     resize,
     resolve_sources,
+    top_crop_rows,
 )
 
 
@@ -37,6 +38,22 @@ def test_flat_frame_is_finite_and_all_minus_one():
     assert np.isfinite(x).all() and np.all(x == -1.0)
     t = preprocess(np.full((8, 8), 7, dtype=np.uint16), (4, 4), channels=3)
     assert t.shape == (3, 4, 4) and torch.isfinite(t).all() and torch.all(t == -1.0)
+
+
+def test_top_crop_keeps_the_top_rows_and_normalises_them_alone():
+    assert top_crop_rows(512, 0.78125) == 400
+    assert top_crop_rows(256, 0.78125) == 200
+    assert top_crop_rows(10, None) == 10
+    assert top_crop_rows(3, 0.01) == 1
+    with pytest.raises(DataError):
+        top_crop_rows(10, 0.0)
+    with pytest.raises(DataError):
+        top_crop_rows(10, 1.5)
+    raw = np.random.default_rng(1).integers(2000, 3000, (32, 40)).astype(np.uint16)
+    raw[20:] = 60000  # a hot "hood" below the kept rows
+    x = preprocess(raw, (20, 40), top_crop=0.625)
+    assert x.shape == (1, 20, 40)
+    assert torch.equal(x[0], torch.from_numpy(minmax_to_signed(raw[:20])))
 
 
 def test_preprocess_resizes_and_replicates():

@@ -128,6 +128,7 @@ def test_metadata(munit_export, cyclegan_export):
     assert md["thermal_vpr.input_range"] == "-1,1"
     assert md["thermal_vpr.iterations"] == "3"
     assert md["thermal_vpr.train_command"] == "pytest tiny run"
+    assert "thermal_vpr.top_crop" not in md
     md = _metadata(munit_export[0] / "models" / "style_encoder_day.onnx")
     assert md["thermal_vpr.graph"] == "style_encoder_day"
     md = _metadata(cyclegan_export[0] / "models" / "cyclegan.onnx")
@@ -182,3 +183,12 @@ def test_translate_graph_wraps_generator(munit_checkpoint):
     x, s = torch.rand(1, 1, 32, 32), torch.randn(1, 8, 1, 1)
     with torch.no_grad():
         assert torch.equal(TranslateGraph(gen)(x, s), gen.translate(x, s))
+
+
+def test_a_top_crop_is_recorded_in_the_metadata(cyclegan_checkpoint, tmp_path):
+    import copy
+
+    ck = copy.deepcopy(cyclegan_checkpoint)
+    ck["train_config"]["top_crop"] = 0.625
+    export_checkpoint(ck, tmp_path)
+    assert _metadata(tmp_path / "cyclegan.onnx")["thermal_vpr.top_crop"] == "0.625"

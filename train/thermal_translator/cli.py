@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="run folder: checkpoint.pt, train_log.jsonl, training_info.json")
     t.add_argument("--resolution", default="400x640", help="model input HxW (paper 400x640)")
     t.add_argument("--crop", help="random training crop HxW at the same scale (default: whole frame)")
+    t.add_argument("--top-crop", type=float,
+                   help="keep the top fraction of every frame's rows before anything else "
+                        "(the paper's 640x400 of 640x512: 0.78125; default: all rows)")
     t.add_argument("--channels", type=int, choices=(1, 3), default=1)
     g = t.add_argument_group("translator (munit) size")
     g.add_argument("--dim", type=int, default=64)
@@ -101,12 +104,14 @@ def _command_line(argv: list[str]) -> str:
     return "python -m thermal_translator " + " ".join(shlex.quote(a) for a in argv)
 
 
-def _load_domains(args, resolution, channels):
+def _load_domains(args, resolution, channels, top_crop=None):
     night = DomainFrames.load(
-        "night", resolve_sources(args.root, args.night), resolution, channels, args.every, args.limit
+        "night", resolve_sources(args.root, args.night), resolution, channels, args.every,
+        args.limit, top_crop,
     )
     day = DomainFrames.load(
-        "day", resolve_sources(args.root, args.day), resolution, channels, args.every, args.limit
+        "day", resolve_sources(args.root, args.day), resolution, channels, args.every,
+        args.limit, top_crop,
     )
     return night, day
 
@@ -129,6 +134,7 @@ def cmd_train(args, argv) -> int:
         cfg = TrainConfig(
             resolution=res,
             crop=parse_size(args.crop) if args.crop else None,
+            top_crop=args.top_crop,
             batch=args.batch,
             iterations=args.iterations,
             lr=args.lr if args.lr is not None else (1e-4 if args.model == "munit" else 2e-4),
@@ -161,7 +167,7 @@ def cmd_train(args, argv) -> int:
         channels = args.channels
     _check_sizes(trainer, cfg)
     t0 = time.perf_counter()
-    night, day = _load_domains(args, cfg.resolution, channels)
+    night, day = _load_domains(args, cfg.resolution, channels, cfg.top_crop)
     print(f"loaded {len(night)} night and {len(day)} day frames at {cfg.resolution} "
           f"in {time.perf_counter() - t0:.1f} s; {sum(p.numel() for p in trainer.parameters())} "
           f"parameters; {torch.get_num_threads()} threads", flush=True)
@@ -217,7 +223,7 @@ def cmd_export(args) -> int:
         r = res or tuple(ck["train_config"]["resolution"])
         day_frames = DomainFrames.load(
             "day", resolve_sources(args.root, args.day), r, int(ck["model_config"]["channels"]),
-            args.every, args.limit,
+            args.every, args.limit, ck["train_config"].get("top_crop"),
         ).frames
     summary = export_checkpoint(
         ck, args.out, resolution=res, n_styles=args.styles, day_style_frames=day_frames,
@@ -239,6 +245,7 @@ def cmd_sample(args) -> int:
     frames = DomainFrames.load(
         "frames", resolve_sources(args.root, args.frames), res,
         int(ck["model_config"]["channels"]), args.every, args.limit,
+        ck["train_config"].get("top_crop"),
     ).frames
     styles = None
     if ck["kind"] == "munit":

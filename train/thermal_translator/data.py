@@ -9,6 +9,10 @@ their nanosecond timestamp) or by name, and every N-th frame is kept (the paper 
 Preprocessing (identical for training and inference; the Rust translator preprocessor must do
 the same, see ``train/README.md``):
 
+0. Optionally a top crop: only the top ``round(top_crop · H0)`` rows of the raw frame are kept
+   (at least one), as the paper's STheReO script keeps the top 640×400 of the 640×512 frames
+   (``top_crop = 0.78125``), which leaves the ego car's hood out. Every later step sees the
+   cropped frame only; the translation is of the cropped frame.
 1. Per-image min-max of the raw counts at full resolution, in double precision:
    ``u = (I − min) / (max − min)``, then ``x = 2u − 1`` as float32 in [−1, 1]. A flat frame
    (``max == min``) becomes all −1, i.e. u = 0 everywhere, as OpenCV's ``normalize``
@@ -99,10 +103,23 @@ def resize(x: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
     return y.reshape(*lead, *size)
 
 
-def preprocess(raw: np.ndarray, resolution: tuple[int, int], channels: int = 1) -> torch.Tensor:
+def top_crop_rows(height: int, top_crop: float | None) -> int:
+    """Rows kept by a top crop of fraction ``top_crop`` of a frame ``height`` rows high:
+    ``round(top_crop · height)`` (half away from zero), at least 1; all rows for None."""
+    if top_crop is None:
+        return height
+    if not (0.0 < top_crop <= 1.0):
+        raise DataError(f"top crop must be in (0, 1], got {top_crop}")
+    return max(1, min(height, int(np.floor(top_crop * height + 0.5))))
+
+
+def preprocess(
+    raw: np.ndarray, resolution: tuple[int, int], channels: int = 1, top_crop: float | None = None
+) -> torch.Tensor:
     """Raw counts [H0, W0] → model input [channels, H, W] float32 in [−1, 1]."""
     if channels not in (1, 3):
         raise DataError(f"channels must be 1 or 3, got {channels}")
+    raw = raw[: top_crop_rows(raw.shape[0], top_crop)]
     x = torch.from_numpy(minmax_to_signed(raw))[None]
     x = resize(x, resolution).clamp_(-1.0, 1.0)
     if channels == 3:
@@ -167,6 +184,7 @@ class DomainFrames:
         channels: int = 1,
         every: int = 1,
         limit: int | None = None,
+        top_crop: float | None = None,
     ) -> "DomainFrames":
         paths: list[Path] = []
         for folder in folders:
@@ -175,7 +193,7 @@ class DomainFrames:
             paths = paths[:limit]
         if not paths:
             raise DataError(f"domain {name}: no frames in {', '.join(map(str, folders))}")
-        frames = torch.stack([preprocess(read_frame(p), resolution, channels) for p in paths])
+        frames = torch.stack([preprocess(read_frame(p), resolution, channels, top_crop) for p in paths])
         return cls(name, frames, paths)
 
     def __len__(self) -> int:

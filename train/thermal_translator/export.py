@@ -15,7 +15,9 @@ Every graph carries ``metadata_props``: ``thermal_vpr.kind`` (munit | cyclegan),
 ``thermal_vpr.graph``, ``thermal_vpr.channels``, ``thermal_vpr.height``, ``thermal_vpr.width``,
 ``thermal_vpr.input_range`` = ``-1,1``, ``thermal_vpr.output_range``,
 ``thermal_vpr.preprocess``, ``thermal_vpr.iterations``, ``thermal_vpr.training_time_s``,
-``thermal_vpr.train_command`` and, for munit graphs, ``thermal_vpr.style_dim``.
+``thermal_vpr.train_command``, for munit graphs ``thermal_vpr.style_dim``, and for models
+trained with a top crop ``thermal_vpr.top_crop`` (the kept fraction of the frame's rows, see
+``data.preprocess``).
 
 ``styles.json`` = ``{"style_dim": D, "codes": {"seed0": [D floats], ...}}``: ``seedK`` is
 ``torch.randn(D, generator=torch.Generator().manual_seed(K))``, a draw from the N(0, I)
@@ -191,6 +193,9 @@ def _metadata(ck: dict, graph: str, channels: int, h: int, w: int, extra: dict) 
         "thermal_vpr.training_time_s": round(float(st.get("elapsed_s", 0.0)), 1),
         "thermal_vpr.train_command": " && ".join(st.get("commands", [])),
     }
+    top_crop = ck["train_config"].get("top_crop")
+    if top_crop is not None:
+        md["thermal_vpr.top_crop"] = repr(float(top_crop))
     md.update(extra)
     return md
 
@@ -218,7 +223,8 @@ def export_checkpoint(
     h, w = resolution or tuple(ck["train_config"]["resolution"])
     channels = int(ck["model_config"]["channels"])
     if reference_frame is not None:
-        x = preprocess(read_frame(reference_frame), (h, w), channels)[None]
+        x = preprocess(read_frame(reference_frame), (h, w), channels,
+                       ck["train_config"].get("top_crop"))[None]
     else:
         x = reference_input((1, channels, h, w))
     summary: dict = {"kind": ck["kind"], "files": [], "ort_max_abs_diff": {}, "resolution": [h, w]}

@@ -42,6 +42,8 @@ class TrainConfig:
 
     resolution: tuple[int, int] = (400, 640)
     crop: tuple[int, int] | None = None
+    # Keep only this top fraction of every raw frame's rows (data.preprocess step 0).
+    top_crop: float | None = None
     batch: int = 1
     iterations: int = 60_000
     lr: float = 1e-4

@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use thermal_vpr::preprocess::{PreprocessSpec, PreprocessorPair, TranslatorOptions};
+use thermal_vpr::preprocess::{
+    ExecutionDevice, PreprocessSpec, PreprocessorPair, TranslatorOptions,
+};
 use thermal_vpr::{Error, Result, ThermalFrame};
 
 /// True for file names thermal-vpr reads as images.
@@ -220,4 +222,18 @@ pub fn extract_all(
         .collect::<Result<Vec<_>>>();
     bar.finish_and_clear();
     out
+}
+
+/// Parses a `--device` value (see [`ExecutionDevice`]).
+pub fn parse_device(s: &str) -> std::result::Result<ExecutionDevice, String> {
+    s.parse().map_err(|e: Error| e.to_string())
+}
+
+/// The device translator models run on: `--device` if given, else `THERMAL_VPR_DEVICE`, else
+/// the CPU.
+pub fn device(arg: Option<ExecutionDevice>) -> Result<ExecutionDevice> {
+    match arg {
+        Some(d) => Ok(d),
+        None => Ok(ExecutionDevice::from_env()?.unwrap_or_default()),
+    }
 }

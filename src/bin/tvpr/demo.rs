@@ -7,8 +7,9 @@
 
 use std::path::PathBuf;
 
+use super::common::parse_device;
 use thermal_vpr::eval::{write_outputs, Demo, DemoConfig, DemoProgress, StudyEvent, StudyProgress};
-use thermal_vpr::preprocess::TranslatorOptions;
+use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::synth::Progress;
 use thermal_vpr::Result;
 
@@ -41,6 +42,10 @@ pub struct Args {
     /// The ONNX Runtime library (file or folder) for translator rows.
     #[arg(long)]
     onnxruntime: Option<PathBuf>,
+    /// Where translator models run: cpu (default) or cuda[:N] (needs the GPU build of ONNX
+    /// Runtime: scripts/fetch-onnxruntime --gpu); default: THERMAL_VPR_DEVICE, else cpu.
+    #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
+    device: Option<ExecutionDevice>,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -93,10 +98,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     config.models_dir = Some(args.models.clone());
     config.threads = args.threads;
-    config.translator = TranslatorOptions {
-        onnxruntime: args.onnxruntime.clone(),
-        ..TranslatorOptions::default()
-    };
+    // The configuration's translator options keep their cache folder (<cache>/translations).
+    config.translator.onnxruntime = args.onnxruntime.clone();
+    config.translator.device = super::common::device(args.device)?;
     let demo = Demo::new(config)?;
     let bars = DemoBars(Bars::new(args.quiet));
     let outcome = demo.run(&bars);

@@ -6,12 +6,14 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use super::common::parse_device;
 use indicatif::{ProgressBar, ProgressStyle};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::{
     render_table, split_row_list, write_outputs, Study, StudyEvent, StudyProgress, StudyResult,
     StudyRow, TrainingSet, VocabularySource,
 };
+use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::preprocess::TranslatorOptions;
 use thermal_vpr::vocabulary::TrainParams;
 use thermal_vpr::{Error, Result};
@@ -95,6 +97,17 @@ pub struct Args {
     /// The ONNX Runtime library (file or folder) for translator rows.
     #[arg(long)]
     onnxruntime: Option<PathBuf>,
+    /// Where translator models run: cpu (default) or cuda[:N] (needs the GPU build of ONNX
+    /// Runtime: scripts/fetch-onnxruntime --gpu); default: THERMAL_VPR_DEVICE, else cpu.
+    #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
+    device: Option<ExecutionDevice>,
+    /// Where translated frames are cached, keyed by model, style and frame
+    /// [default: OUT/translation-cache].
+    #[arg(long)]
+    translation_cache: Option<PathBuf>,
+    /// Do not cache translated frames.
+    #[arg(long, conflicts_with = "translation_cache")]
+    no_translation_cache: bool,
     /// Skip APCE for translator rows.
     #[arg(long)]
     no_apce: bool,
@@ -294,6 +307,16 @@ pub fn run(args: &Args) -> Result<()> {
         .apce(!args.no_apce)
         .translator_options(TranslatorOptions {
             onnxruntime: args.onnxruntime.clone(),
+            device: super::common::device(args.device)?,
+            cache_dir: if args.no_translation_cache {
+                None
+            } else {
+                Some(
+                    args.translation_cache
+                        .clone()
+                        .unwrap_or_else(|| args.out.join("translation-cache")),
+                )
+            },
             ..TranslatorOptions::default()
         });
     if let Some(t) = args.threads {

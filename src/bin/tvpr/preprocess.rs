@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use super::common::parse_device;
+use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::preprocess::{Role, TranslatorOptions};
 use thermal_vpr::{Result, ThermalFrame};
 
@@ -22,6 +24,10 @@ pub struct Args {
     /// ORT_DYLIB_PATH, third_party/onnxruntime/, the onnxruntime Python package.
     #[arg(long, value_name = "PATH")]
     onnxruntime: Option<PathBuf>,
+    /// Where translator models run: cpu (default) or cuda[:N] (needs the GPU build of ONNX
+    /// Runtime: scripts/fetch-onnxruntime --gpu); default: THERMAL_VPR_DEVICE, else cpu.
+    #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
+    device: Option<ExecutionDevice>,
     /// ONNX Runtime threads for translator specs.
     #[arg(long, default_value_t = 2)]
     threads: usize,
@@ -38,6 +44,7 @@ pub fn run(args: &Args) -> Result<()> {
     let frame = ThermalFrame::load(&args.input)?;
     let options = TranslatorOptions {
         onnxruntime: args.onnxruntime.clone(),
+        device: super::common::device(args.device)?,
         threads: args.threads,
         ..TranslatorOptions::default()
     };

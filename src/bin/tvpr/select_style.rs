@@ -4,8 +4,10 @@
 
 use std::path::PathBuf;
 
+use super::common::parse_device;
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::{select_style, Study, StyleCriterion, StyleSearch, VocabularySource};
+use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::preprocess::{TranslatorMode, TranslatorOptions};
 use thermal_vpr::Result;
 
@@ -83,6 +85,10 @@ pub struct Args {
     /// The ONNX Runtime library (file or folder).
     #[arg(long)]
     onnxruntime: Option<PathBuf>,
+    /// Where translator models run: cpu (default) or cuda[:N] (needs the GPU build of ONNX
+    /// Runtime: scripts/fetch-onnxruntime --gpu); default: THERMAL_VPR_DEVICE, else cpu.
+    #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
+    device: Option<ExecutionDevice>,
     /// Worker threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
@@ -119,6 +125,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let options = TranslatorOptions {
         onnxruntime: args.onnxruntime.clone(),
+        device: super::common::device(args.device)?,
         ..TranslatorOptions::default()
     };
     let bars = Bars::new(args.quiet);

@@ -4,6 +4,11 @@
 //! of counts `I` (W0 × H0) and a model taking `[1, C, H, W]` in the range `[a, b]`
 //! (`[-1, 1]` for every model of ours):
 //!
+//! 0. for a model trained with a top crop `f` (metadata `thermal_vpr.top_crop`), only the top
+//!    `R = ⌊f·H0 + 0.5⌋` rows of `I` (at least 1) are kept: the paper's STheReO script keeps
+//!    the top 640×400 of the 640×512 frames (`f = 0.78125`), which leaves the ego car's hood
+//!    out. Everything below sees the cropped frame, and the translation is W0 × R
+//!    ([`InputLayout::kept_rows`]);
 //! 1. `lo = min I`, `hi = max I`; `u = (I − lo)/(hi − lo)` in f64, or `u = 0` everywhere for a
 //!    flat frame (`hi == lo`; the same convention as min-max AGC, so a flat frame becomes all
 //!    `a` = −1); `x = a + (b − a)·u` rounded to f32 (`2u − 1` for `[-1, 1]`);
@@ -43,9 +48,23 @@ pub struct InputLayout {
     pub width: usize,
     /// The value range `[a, b]` the model expects (and produces).
     pub range: (f32, f32),
+    /// The top fraction of a frame's rows the model sees (`thermal_vpr.top_crop`, in
+    /// `(0, 1]`); `None`: the whole frame.
+    pub top_crop: Option<f64>,
 }
 
 impl InputLayout {
+    /// The rows of a frame `frame_height` rows high that the model sees (input step 0):
+    /// `⌊f·H0 + 0.5⌋` clamped to `[1, H0]`, or all of them without a top crop.
+    pub fn kept_rows(&self, frame_height: u32) -> u32 {
+        match self.top_crop {
+            None => frame_height,
+            Some(f) => {
+                ((f * f64::from(frame_height) + 0.5).floor() as u32).clamp(1, frame_height.max(1))
+            }
+        }
+    }
+
     /// Number of values of one input tensor, `C · H · W`.
     pub fn len(&self) -> usize {
         self.channels * self.height * self.width
@@ -59,11 +78,14 @@ impl InputLayout {
 
 /// The model input for `frame` (see the module docs), `C · H · W` values in NCHW order.
 pub fn frame_to_input(frame: &ThermalFrame, layout: &InputLayout) -> Vec<f32> {
-    let (lo, hi) = frame.min_max();
+    let rows = layout.kept_rows(frame.height()) as usize;
+    let counts = &frame.counts()[..rows * frame.width() as usize];
+    let (lo, hi) = counts
+        .iter()
+        .fold((u16::MAX, u16::MIN), |(lo, hi), &c| (lo.min(c), hi.max(c)));
     let (a, b) = (f64::from(layout.range.0), f64::from(layout.range.1));
     let (lo, hi) = (f64::from(lo), f64::from(hi));
-    let plane: Vec<f32> = frame
-        .counts()
+    let plane: Vec<f32> = counts
         .iter()
         .map(|&c| {
             let u = if hi > lo {
@@ -77,7 +99,7 @@ pub fn frame_to_input(frame: &ThermalFrame, layout: &InputLayout) -> Vec<f32> {
     let mut plane = resize_plane(
         &plane,
         frame.width() as usize,
-        frame.height() as usize,
+        rows,
         layout.width,
         layout.height,
     );
@@ -199,6 +221,7 @@ mod tests {
             height: h,
             width: w,
             range: RANGE,
+            top_crop: None,
         }
     }
 

@@ -22,9 +22,14 @@
 //! it is looked for and `OnnxRuntime` for the once-per-process initialisation. The model
 //! interface checks are in [`ModelInfo`].
 //!
+//! Translations are cached on disk when a cache folder is given ([`TranslationCache`], keyed
+//! by the model, the style and the frame).
+//!
 //! The parts that do not need ONNX Runtime (locating it, styles, the tensor mapping, model
-//! interface checks, options) are compiled without the `onnx` feature too.
+//! interface checks, options, the cache) are compiled without the `onnx` feature too.
 
+mod cache;
+mod device;
 mod locate;
 mod mapping;
 mod model;
@@ -36,6 +41,8 @@ mod style;
 #[cfg(feature = "onnx")]
 mod translate;
 
+pub use cache::{frame_key, translator_key, TranslationCache, TRANSLATION_REVISION};
+pub use device::{ExecutionDevice, DEVICE_ENV};
 pub use locate::{
     locate_onnxruntime, LibrarySearch, LibrarySource, LocatedLibrary, PythonLookup, FETCHED_DIR,
     ONNXRUNTIME_VERSION,

@@ -11,7 +11,8 @@
 //! `metadata_props` the training side writes — `thermal_vpr.channels`, `thermal_vpr.height`,
 //! `thermal_vpr.width`, `thermal_vpr.style_dim` — and where both exist they must agree.
 //! `thermal_vpr.input_range` (`"-1,1"`; default `[-1, 1]`) is the input's value range and is
-//! taken as the output's too. With two inputs, the style input is the one named `s` or
+//! taken as the output's too. `thermal_vpr.top_crop` (a fraction in `(0, 1]`, absent: none)
+//! is the top part of a frame's rows the model sees (see [`InputLayout::kept_rows`]). With two inputs, the style input is the one named `s` or
 //! `style`, else the one shaped `[1, D, 1, 1]` / `[1, D]`. Anything else — another rank, 2
 //! channels, a non-f32 tensor, a dynamic spatial size without metadata, a kind that
 //! contradicts the inputs — is an [`Error::Model`] naming the model file.
@@ -244,6 +245,17 @@ impl ModelInfo {
                 )))
             }
         }
+        let top_crop = match metadata.get("thermal_vpr.top_crop") {
+            None => None,
+            Some(v) => match v.trim().parse::<f64>() {
+                Ok(f) if f > 0.0 && f <= 1.0 => Some(f),
+                _ => {
+                    return Err(err(format!(
+                        "metadata thermal_vpr.top_crop = '{v}' is not a fraction in (0, 1]"
+                    )))
+                }
+            },
+        };
         let range = match metadata.get("thermal_vpr.input_range") {
             None => (-1.0, 1.0),
             Some(v) => parse_range(v).ok_or_else(|| {
@@ -283,6 +295,7 @@ impl ModelInfo {
                 height,
                 width,
                 range,
+                top_crop,
             },
             metadata,
         })

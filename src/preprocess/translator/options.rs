@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use super::device::ExecutionDevice;
+
 /// How a translator is loaded and run. The model, the mode and the style come from the spec
 /// (`translator:MODEL[:symmetric|:asymmetric][:style=...]`); everything else is here.
 ///
@@ -19,6 +21,11 @@ pub struct TranslatorOptions {
     /// Min-max stretch each translated image before quantising it to 8 bits, as MUNIT's
     /// `test.py` does through `save_image(normalize=True)` (default on).
     pub stretch: bool,
+    /// A folder where translated frames are cached, keyed by the model, the style and the
+    /// frame ([`TranslationCache`](super::TranslationCache)); `None`: no cache.
+    pub cache_dir: Option<PathBuf>,
+    /// Where the model runs (default: the CPU). See [`ExecutionDevice`].
+    pub device: ExecutionDevice,
 }
 
 impl Default for TranslatorOptions {
@@ -27,6 +34,8 @@ impl Default for TranslatorOptions {
             onnxruntime: None,
             threads: 2,
             stretch: true,
+            cache_dir: None,
+            device: ExecutionDevice::Cpu,
         }
     }
 }

@@ -7,6 +7,8 @@ use ort::session::builder::GraphOptimizationLevel;
 use ort::session::Session;
 use ort::value::{Tensor, TensorElementType, ValueType};
 
+use super::cache::{translator_key, TranslationCache};
+use super::device::ExecutionDevice;
 use super::mapping::{frame_to_input, output_to_gray, OutputMapping};
 use super::model::{ModelInfo, ModelKind, TensorDesc};
 use super::runtime::OnnxRuntime;
@@ -43,6 +45,7 @@ pub struct Translator {
     style_label: String,
     mapping: OutputMapping,
     threads: usize,
+    cache: Option<TranslationCache>,
 }
 
 impl std::fmt::Debug for Translator {
@@ -52,6 +55,7 @@ impl std::fmt::Debug for Translator {
             .field("style", &self.style)
             .field("mapping", &self.mapping)
             .field("threads", &self.threads)
+            .field("cache", &self.cache)
             .finish_non_exhaustive()
     }
 }
@@ -125,6 +129,24 @@ impl Translator {
             // caller resizes and quantises on the CPU, where a spinning worker only competes.
             .with_intra_op_spinning(false)
             .map_err(builder_err)?;
+        if let ExecutionDevice::Cuda { device_id } = options.device {
+            let cuda = ort::ep::CUDA::default()
+                .with_device_id(device_id)
+                .build()
+                .error_on_failure();
+            builder = builder.with_execution_providers([cuda]).map_err(|e| {
+                ort_error(
+                    path,
+                    &format!(
+                        "cannot run on {}: ONNX Runtime did not register its CUDA execution \
+                         provider (it needs the GPU build of ONNX Runtime, e.g. \
+                         scripts/fetch-onnxruntime --gpu, with CUDA, cuDNN and a GPU)",
+                        options.device
+                    ),
+                    e,
+                )
+            })?;
+        }
         let session = builder
             .commit_from_file(path)
             .map_err(|e| ort_error(path, "ONNX Runtime cannot load it", e))?;
@@ -168,11 +190,32 @@ impl Translator {
             StyleChoice::Named(n) => format!(":style={n}"),
             StyleChoice::File(p) => format!(":style={}", p.display()),
         };
+        let mapping = OutputMapping {
+            range: info.layout.range,
+            stretch: options.stretch,
+        };
+        let cache = match &options.cache_dir {
+            None => None,
+            Some(root) => {
+                let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+                // The device too: a GPU's kernels need not round as the CPU's do.
+                let recipe = format!("{:?} {:?} {}", mapping, info.layout, options.device);
+                let key = translator_key(&bytes, code.as_deref(), &recipe);
+                let description = format!(
+                    "translations of {} ({} bytes), style {}, {recipe}\n",
+                    path.display(),
+                    bytes.len(),
+                    match &code {
+                        Some(c) => format!("{c:?}"),
+                        None => "none".into(),
+                    }
+                );
+                Some(TranslationCache::open(root, key, &description)?)
+            }
+        };
         Ok(Self {
-            mapping: OutputMapping {
-                range: info.layout.range,
-                stretch: options.stretch,
-            },
+            mapping,
+            cache,
             info,
             session: Mutex::new(session),
             style: code,
@@ -268,8 +311,27 @@ impl Translator {
         })
     }
 
-    /// Translates one raw frame to an 8-bit image of the frame's size.
+    /// Translates one raw frame to an 8-bit image of the frame's width and, for a model with
+    /// a top crop ([`InputLayout::kept_rows`](super::InputLayout::kept_rows)), the kept rows'
+    /// height (the frame's height otherwise).
+    /// With a cache folder ([`TranslatorOptions::cache_dir`]) the translation comes from the
+    /// cache when it holds one, and goes into it otherwise.
     pub fn translate(&self, frame: &ThermalFrame) -> Result<GrayImage> {
+        let (width, height) = (frame.width(), self.info.layout.kept_rows(frame.height()));
+        match &self.cache {
+            Some(cache) => {
+                cache.get_or_translate(frame, width, height, || self.translate_uncached(frame))
+            }
+            None => self.translate_uncached(frame),
+        }
+    }
+
+    /// The cache in use, if any.
+    pub fn cache(&self) -> Option<&TranslationCache> {
+        self.cache.as_ref()
+    }
+
+    fn translate_uncached(&self, frame: &ThermalFrame) -> Result<GrayImage> {
         let x = frame_to_input(frame, &self.info.layout);
         let y = self.run_tensor(&x, None)?;
         let [_, c, h, w] = y.shape;
@@ -280,7 +342,7 @@ impl Translator {
             w,
             &self.mapping,
             frame.width(),
-            frame.height(),
+            self.info.layout.kept_rows(frame.height()),
             &self.info.path,
         )
     }
