@@ -279,6 +279,7 @@ impl GridConfig {
             )?)
             .sample_m(self.sample_m)
             .memory_budget(self.memory_budget)
+            .pictures(false)
             .build()?
             .run(progress)
     }

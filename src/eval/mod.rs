@@ -10,6 +10,7 @@ pub mod demo;
 pub mod heat_map;
 pub mod output;
 pub mod paper;
+pub mod pictures;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod pr;
@@ -19,6 +20,8 @@ pub mod report;
 pub mod result;
 pub mod retrievals;
 pub mod row;
+#[cfg(feature = "plot")]
+pub mod sheets;
 pub mod study;
 #[cfg(feature = "onnx")]
 pub mod style_selection;

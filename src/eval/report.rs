@@ -296,6 +296,7 @@ mod tests {
                     timings: RowTimings::default(),
                     higher_is_better: true,
                     retrievals: vec![],
+                    pictures: None,
                 }
             })
             .collect();

@@ -146,6 +146,9 @@ pub struct RowResult {
     pub higher_is_better: bool,
     /// Per query, its best database frames (at most the largest N), best first.
     pub retrievals: Vec<Vec<Retrieval>>,
+    /// The images of the row's report sheets, when the study kept them (never serialised).
+    #[serde(skip)]
+    pub pictures: Option<super::pictures::RowPictures>,
 }
 
 impl RowResult {
@@ -321,6 +324,25 @@ impl StudyResult {
                 })
                 .collect();
             row.retrievals = retrievals;
+            // The examples of this sequence's queries, renumbered; the main radius's verdict
+            // is the same as both ground truths hold every database frame.
+            if let Some(p) = &mut row.pictures {
+                let new_index = |q: usize| keep.binary_search(&q).ok();
+                p.retrievals.retain_mut(|e| match new_index(e.query) {
+                    Some(i) => {
+                        e.query = i;
+                        true
+                    }
+                    None => false,
+                });
+                p.translations.retain_mut(|e| match new_index(e.query) {
+                    Some(i) => {
+                        e.query = i;
+                        true
+                    }
+                    None => false,
+                });
+            }
         }
         Some(out)
     }

@@ -59,6 +59,10 @@ use rayon::prelude::*;
 
 use super::apce::apce;
 use super::paper::{is_sthereo_valley_split, paper_figures_for};
+use super::pictures::{
+    spread_indices, RetrievalExample, RowPictures, TranslationExample, RETRIEVAL_EXAMPLES,
+    TRANSLATION_EXAMPLES,
+};
 use super::pr::pr_curve;
 use super::progress::{StageCounter, StudyProgress, StudyStage};
 use super::recall::recall_at_n;
@@ -238,6 +242,7 @@ pub struct StudyBuilder {
     threads: Option<usize>,
     translator: TranslatorOptions,
     apce: Option<bool>,
+    pictures: Option<bool>,
     memory_budget: Option<u64>,
 }
 
@@ -349,6 +354,13 @@ impl StudyBuilder {
     /// Whether translator rows get APCE (default true).
     pub fn apce(mut self, on: bool) -> Self {
         self.apce = Some(on);
+        self
+    }
+
+    /// Whether each row keeps the images of its report sheets (default true; see
+    /// [`pictures`](super::pictures)): a few dozen frames preprocessed once more per row.
+    pub fn pictures(mut self, on: bool) -> Self {
+        self.pictures = Some(on);
         self
     }
 
@@ -508,6 +520,7 @@ impl StudyBuilder {
             threads: self.threads,
             translator: self.translator,
             apce: self.apce.unwrap_or(true),
+            pictures: self.pictures.unwrap_or(true),
             memory_budget: self.memory_budget.unwrap_or(DEFAULT_MEMORY_BUDGET),
         })
     }
@@ -543,6 +556,7 @@ pub struct Study {
     threads: Option<usize>,
     translator: TranslatorOptions,
     apce: bool,
+    pictures: bool,
     memory_budget: u64,
     sthereo_valley: bool,
 }
@@ -558,6 +572,14 @@ impl Frames<'_> {
         match self {
             Frames::InMemory(v) => v.len(),
             Frames::OnDisk(v) => v.len(),
+        }
+    }
+
+    /// Frame `i` (decoded now when the frames are on disk).
+    fn get(&self, i: usize) -> Result<std::borrow::Cow<'_, ThermalFrame>> {
+        match self {
+            Frames::InMemory(v) => Ok(std::borrow::Cow::Borrowed(&v[i])),
+            Frames::OnDisk(v) => Ok(std::borrow::Cow::Owned(v[i].load()?)),
         }
     }
 
@@ -940,6 +962,82 @@ impl Study {
         Ok((Arc::new(v), i))
     }
 
+    /// The images of a row's sheets (see [`pictures`](super::pictures)).
+    fn row_pictures(
+        &self,
+        pair: &PreprocessorPair,
+        is_translator: bool,
+        db_frames: &Frames<'_>,
+        query_frames: &Frames<'_>,
+        db_refs: &[FrameRef],
+        results: &[Vec<Retrieval>],
+    ) -> Result<RowPictures> {
+        let radius_m = self.ground_truth.radii()[0];
+        let distance = |q: usize, d: usize| {
+            let (a, b) = (&self.query.frames[q].pose, &db_refs[d].pose);
+            (a.x - b.x).hypot(a.y - b.y)
+        };
+        let nearest = |q: usize| {
+            (0..db_refs.len())
+                .min_by(|&a, &b| distance(q, a).total_cmp(&distance(q, b)))
+                .expect("a study has database frames")
+        };
+        let db_image = |d: usize| -> Result<GrayImage> { pair.database.apply(&*db_frames.get(d)?) };
+        let retrievals = spread_indices(results.len(), RETRIEVAL_EXAMPLES)
+            .into_par_iter()
+            .map(|q| {
+                let query_image = pair.query.apply(&*query_frames.get(q)?)?;
+                let top1 = match results[q].first() {
+                    Some(m) => Some((
+                        m.database_index,
+                        distance(q, m.database_index),
+                        db_image(m.database_index)?,
+                    )),
+                    None => None,
+                };
+                let n = nearest(q);
+                let correct = results[q].first().is_some_and(|m| {
+                    self.ground_truth
+                        .positives_at(0, q)
+                        .is_some_and(|p| p.binary_search(&m.database_index).is_ok())
+                });
+                Ok(RetrievalExample {
+                    query: q,
+                    query_image,
+                    top1,
+                    nearest: (n, distance(q, n), db_image(n)?),
+                    correct,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let translations = if is_translator {
+            spread_indices(results.len(), TRANSLATION_EXAMPLES)
+                .into_par_iter()
+                .map(|q| {
+                    let frame = query_frames.get(q)?;
+                    let translated = pair.query.apply(&frame)?;
+                    let rows = translated.height();
+                    let n = nearest(q);
+                    let day = db_frames.get(n)?;
+                    Ok(TranslationExample {
+                        query: q,
+                        night: Rescale::MinMax.apply(&frame.top_rows(rows))?,
+                        translated,
+                        day: Rescale::MinMax.apply(&day.top_rows(rows))?,
+                        day_distance_m: distance(q, n),
+                    })
+                })
+                .collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(RowPictures {
+            radius_m,
+            retrievals,
+            translations,
+        })
+    }
+
     /// Preprocesses, describes and transforms every frame of `frames` with `pre`.
     fn feature_pass(
         &self,
@@ -958,7 +1056,14 @@ impl Study {
             let extract = t.elapsed();
             let bow = vocabulary.transform(&f.descriptors);
             let apce_pair = if keep_apce {
-                Some((Rescale::MinMax.apply(frame)?, image))
+                // A model with a top crop translates the top rows only: the original is the
+                // same rows, min-max normalised on their own as the model saw them.
+                let original = if image.height() < frame.height() {
+                    Rescale::MinMax.apply(&frame.top_rows(image.height()))?
+                } else {
+                    Rescale::MinMax.apply(frame)?
+                };
+                Some((original, image))
             } else {
                 None
             };
@@ -1105,6 +1210,19 @@ impl Study {
             None
         };
 
+        let pictures = if self.pictures {
+            Some(self.row_pictures(
+                &pair,
+                is_translator,
+                db_frames,
+                query_frames,
+                db_refs,
+                &results,
+            )?)
+        } else {
+            None
+        };
+
         let mean = |v: &mut dyn Iterator<Item = usize>, n: usize| {
             if n == 0 {
                 0.0
@@ -1137,6 +1255,7 @@ impl Study {
             timings,
             higher_is_better: higher,
             retrievals: results,
+            pictures,
         })
     }
 }

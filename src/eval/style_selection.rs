@@ -280,6 +280,7 @@ pub fn select_style(
         .top_n([1])
         .translator_options(options.clone())
         .apce(true)
+        .pictures(false)
         .build()?
         .run(progress)?;
     Ok(selection_from(model, search, dim, &seeds, &result, start))
