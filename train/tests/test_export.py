@@ -192,3 +192,24 @@ def test_a_top_crop_is_recorded_in_the_metadata(cyclegan_checkpoint, tmp_path):
     ck["train_config"]["top_crop"] = 0.625
     export_checkpoint(ck, tmp_path)
     assert _metadata(tmp_path / "cyclegan.onnx")["thermal_vpr.top_crop"] == "0.625"
+
+
+def test_int8_quantisation_keeps_the_metadata_and_the_output(munit_export, frames_dir, tmp_path):
+    from thermal_translator.quantize import quantize_model
+
+    model = munit_export[0] / "models" / "translator.onnx"
+    out = tmp_path / "translator.int8.onnx"
+    summary = quantize_model(model, out, None, str(frames_dir / "night"), every=1, limit=4)
+    assert summary["calibration_frames"] == 4
+    md = _metadata(out)
+    assert md["thermal_vpr.kind"] == "munit" and "int8 QDQ" in md["thermal_vpr.quantized"]
+    ops = {n.op_type for n in onnx.load(str(out)).graph.node}
+    assert "QuantizeLinear" in ops and "DequantizeLinear" in ops
+    styles = json.loads((model.parent / "styles.json").read_text())
+    s = np.asarray(styles["codes"]["seed0"], np.float32).reshape(1, -1, 1, 1)
+    from thermal_translator.data import DomainFrames
+
+    x = DomainFrames.load("n", [frames_dir / "night"], (32, 32)).frames[:1].numpy()
+    a = run_onnx(model, {"x": x, "s": s})[0]
+    b = run_onnx(out, {"x": x, "s": s})[0]
+    assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > 0.95

@@ -88,6 +88,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--every", type=int, default=10)
     g.add_argument("--limit", type=int, default=200)
 
+    q = sub.add_parser("quantize", help="static int8 quantisation of an exported graph")
+    q.add_argument("--model", required=True, help="an exported translator.onnx or cyclegan.onnx")
+    q.add_argument("--out", required=True, help="the quantised graph to write")
+    q.add_argument("--root", help="dataset root of the calibration frames")
+    q.add_argument("--frames", required=True, help="calibration sequences or folders, comma-separated")
+    q.add_argument("--every", type=int, default=10)
+    q.add_argument("--limit", type=int, default=64, help="calibration frames")
+
     sp = sub.add_parser("sample", help="save a PNG grid of translations of a few frames")
     sp.add_argument("--checkpoint", required=True)
     sp.add_argument("--frames", required=True, help="sequences or folders of frames, comma-separated")
@@ -264,6 +272,12 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_train(args, argv)
         if args.cmd == "sample":
             return cmd_sample(args)
+        if args.cmd == "quantize":
+            from .quantize import quantize_model
+
+            print(json.dumps(quantize_model(args.model, args.out, args.root, args.frames,
+                                            args.every, args.limit), indent=2))
+            return 0
         return cmd_export(args)
     except DataError as e:
         print(f"error: {e}", file=sys.stderr)
