@@ -7,9 +7,10 @@
 //! * `translate/test-model-64x80` and `translate/test-model-512x640`: the whole
 //!   [`Translator::translate`] with the tiny MUNIT-shaped test graph of `tests/models/` (a few
 //!   hundred parameters: these numbers say nothing about a real generator's speed);
-//! * `translate/THERMAL_VPR_TRANSLATOR`: the same with the model named by that environment
-//!   variable (for example `data/models/translator/translator.onnx`, default style), skipped
-//!   with a message when it is unset.
+//! * `translate/<folder>/<file>`: the same with each model named by the environment variable
+//!   `THERMAL_VPR_TRANSLATOR`, a `:`-separated list (for example
+//!   `data/models/translator/translator.onnx:data/models/translator/translator.int8.onnx`,
+//!   default style), skipped with a message when it is unset.
 //!
 //! ONNX Runtime is located as by the library; without it the bench prints the how-to and
 //! measures only the preprocessing.
@@ -62,7 +63,21 @@ fn bench(c: &mut Criterion) {
         ),
     ];
     match std::env::var_os("THERMAL_VPR_TRANSLATOR") {
-        Some(p) if !p.is_empty() => cases.push(("THERMAL_VPR_TRANSLATOR".into(), p.into())),
+        Some(list) if !list.is_empty() => {
+            for p in std::env::split_paths(&list) {
+                // `translate/<folder>/<file>`, e.g. translate/translator/translator.int8.onnx.
+                let parent = p
+                    .parent()
+                    .and_then(Path::file_name)
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let file = p
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                cases.push((format!("{parent}/{file}"), p));
+            }
+        }
         _ => eprintln!(
             "THERMAL_VPR_TRANSLATOR is not set: skipping the real-model bench \
              (set it to an exported translator.onnx)"

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use twox_hash::XxHash3_64;
 
 use crate::error::{Error, Result};
-use crate::frame::{save_gray_png, GrayImage, ThermalFrame};
+use crate::frame::{GrayImage, ThermalFrame};
 
 /// The revision of the frame → translation recipe (the mapping in
 /// [`mapping`](super::mapping)); bumped whenever it changes what a model's output becomes, so
@@ -106,9 +106,25 @@ impl TranslationCache {
         (gray.width() == width && gray.height() == height).then_some(gray)
     }
 
-    /// Stores `translation` as the translation of `frame` (atomically).
+    /// Stores `translation` as the translation of `frame` (atomically; PNG with fast
+    /// compression: a cache entry is written once per frame and read on every later run).
     pub fn put(&self, frame: &ThermalFrame, translation: &GrayImage) -> Result<()> {
-        save_gray_png(translation, self.entry(frame))
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        use image::ImageEncoder as _;
+        let path = self.entry(frame);
+        crate::atomic::write_atomic(&path, |w| {
+            PngEncoder::new_with_quality(w, CompressionType::Fast, FilterType::Sub)
+                .write_image(
+                    translation.as_raw(),
+                    translation.width(),
+                    translation.height(),
+                    image::ExtendedColorType::L8,
+                )
+                .map_err(|e| Error::ImageDecode {
+                    path: path.clone(),
+                    reason: format!("cannot encode PNG: {e}"),
+                })
+        })
     }
 
     /// The cached translation of `frame` (`width × height`), or `translate`'s, which is then
