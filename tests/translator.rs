@@ -196,7 +196,10 @@ fn check_reference_dir(dir: &Path) -> usize {
                 "{model_name}: preprocessing differs by {d} > 1e-5"
             );
             let img = t.translate(frame).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(img.dimensions(), (frame.width(), frame.height()));
+            assert_eq!(
+                img.dimensions(),
+                (frame.width(), info.layout.kept_rows(frame.height()))
+            );
             let (lo, hi) = img
                 .as_raw()
                 .iter()
@@ -698,5 +701,11 @@ fn batches_threads_and_concurrent_use_agree() {
 #[test]
 fn parity_with_python_onnxruntime_on_the_shipped_translator() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models/translator/reference");
+    assert_eq!(check_reference_dir(&dir), 1);
+}
+
+#[test]
+fn parity_with_python_onnxruntime_on_the_shipped_cyclegan() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models/cyclegan/reference");
     assert_eq!(check_reference_dir(&dir), 1);
 }
