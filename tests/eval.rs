@@ -231,6 +231,45 @@ fn study_over_the_fixture_writes_consistent_files_and_caches_vocabularies() {
     );
     assert_eq!(files.retrievals.len(), rows.len());
     assert!(files.retrievals[1].ends_with("retrievals/percentile_1_99.csv"));
+    // Pictures: a dozen evenly spread queries per row, judged as the recall is, each with its
+    // top-1 and the nearest database frame; one retrieval sheet per row, linked from the
+    // report; no translation sheet for classical rows.
+    for row in &first.rows {
+        let p = row
+            .pictures
+            .as_ref()
+            .expect("the study keeps pictures by default");
+        assert_eq!(p.radius_m, 25.0);
+        assert_eq!(p.retrievals.len(), 12);
+        assert_eq!(
+            (p.retrievals[0].query, p.retrievals[11].query),
+            (0, FRAMES - 1)
+        );
+        assert!(p.translations.is_empty());
+        for e in &p.retrievals {
+            let (d, dist, _) = e.top1.as_ref().expect("every query retrieves");
+            assert_eq!(*d, row.retrievals[e.query][0].database_index);
+            assert_eq!(e.correct, *dist <= p.radius_m, "{e:?}");
+            assert!(e.nearest.1 <= *dist);
+        }
+    }
+    #[cfg(feature = "plot")]
+    {
+        assert_eq!(files.sheets.len(), rows.len());
+        assert!(files.sheets[1].ends_with("sheets/percentile_1_99-retrievals.png"));
+        for sheet in &files.sheets {
+            image::open(sheet).unwrap();
+            let rel = sheet
+                .strip_prefix(&out)
+                .unwrap()
+                .to_string_lossy()
+                .into_owned();
+            assert!(
+                report.contains(&format!("]({rel})")),
+                "{rel} not linked: {report}"
+            );
+        }
+    }
     let csv = std::fs::read_to_string(&files.retrievals[0]).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), FRAMES + 1);
@@ -354,6 +393,21 @@ fn translator_rows_get_apce_and_the_paper_column() {
     assert_eq!(result.rows[3].paper.unwrap().apce, Some(0.1363));
     let report = thermal_vpr::eval::render_report(&result);
     assert!(report.contains("| APCE |"));
+    // Translator rows keep Fig. 5 triples: night, translation, day frame of the same place.
+    for row in &result.rows[1..] {
+        let p = row.pictures.as_ref().unwrap();
+        assert_eq!(p.translations.len(), 6, "{}", row.label);
+        for t in &p.translations {
+            assert_eq!(t.night.dimensions(), t.translated.dimensions());
+            assert_eq!(t.day.dimensions(), t.translated.dimensions());
+        }
+    }
+    assert!(result.rows[0]
+        .pictures
+        .as_ref()
+        .unwrap()
+        .translations
+        .is_empty());
 }
 
 /// `tvpr eval` without `--vocab` or `--train-seq` trains on the dataset's KAIST sequences and
