@@ -48,8 +48,8 @@ def quantize_model(
     every: int = 10,
     limit: int = 64,
 ) -> dict:
-    """Quantise ``model`` into ``out`` (written atomically) calibrated on ``limit`` frames of
-    ``frames`` (every ``every``-th); returns a summary."""
+    """Quantise ``model`` into ``out`` (written atomically) calibrated on ``limit`` frames
+    evenly spread over every ``every``-th frame of ``frames``; returns a summary."""
     from onnxruntime.quantization import (
         CalibrationDataReader,
         QuantFormat,
@@ -67,9 +67,12 @@ def quantize_model(
     top_crop = float(md["thermal_vpr.top_crop"]) if "thermal_vpr.top_crop" in md else None
     inputs = [i.name for i in m.graph.input]
     style, style_name = _style_for(model) if len(inputs) > 1 else (None, None)
-    calib = DomainFrames.load(
-        "calibration", resolve_sources(root, frames), (h, w), channels, every, limit, top_crop
+    pool = DomainFrames.load(
+        "calibration", resolve_sources(root, frames), (h, w), channels, every, None, top_crop
     ).frames
+    # `limit` frames evenly spread over every source (not the first source's first frames).
+    pick = np.unique(np.linspace(0, len(pool) - 1, num=min(limit, len(pool))).round().astype(int))
+    calib = pool[pick]
 
     class Reader(CalibrationDataReader):
         def __init__(self):
