@@ -57,7 +57,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::apce::apce;
+use super::apce::{apce, Apce};
 use super::paper::{is_sthereo_valley_split, paper_figures_for};
 use super::pictures::{
     spread_indices, RetrievalExample, RowPictures, TranslationExample, RETRIEVAL_EXAMPLES,
@@ -631,6 +631,9 @@ fn load_frames<'a>(
     Ok(Frames::InMemory(frames))
 }
 
+/// APCE of the translator rows run so far, by model and style.
+type ApceMemo = std::collections::HashMap<String, Apce>;
+
 /// What the feature pass gives for one frame.
 struct FrameOutput {
     bow: BowVector,
@@ -745,6 +748,7 @@ impl Study {
         };
 
         let mut training_pool: Option<Frames<'_>> = None;
+        let mut apce_memo = ApceMemo::new();
         let mut rows = Vec::with_capacity(self.rows.len());
         for row in &self.rows {
             rows.push(self.run_row(
@@ -756,6 +760,7 @@ impl Study {
                 shared_vocabulary.as_ref(),
                 &mut training_pool,
                 &mut budget,
+                &mut apce_memo,
                 progress,
             )?);
         }
@@ -1089,6 +1094,7 @@ impl Study {
         shared: Option<&(Arc<Vocabulary>, VocabularyOrigin, Option<PathBuf>)>,
         training_pool: &mut Option<Frames<'a>>,
         budget: &mut u64,
+        apce_memo: &mut ApceMemo,
         progress: &dyn StudyProgress,
     ) -> Result<RowResult> {
         let row_start = Instant::now();
@@ -1119,7 +1125,16 @@ impl Study {
             StudyStage::QueryFeatures,
             query_frames.len() as u64,
         );
-        let keep_apce = is_translator && self.apce;
+        // The query side of a translator row depends on its model and style only (both modes
+        // translate the queries alike), so rows sharing them share their APCE.
+        let apce_key = match &row.spec {
+            PreprocessSpec::Translator { model, style, .. } if self.apce => {
+                Some(format!("{model:?} {style:?}"))
+            }
+            _ => None,
+        };
+        let memo_apce = apce_key.as_ref().and_then(|k| apce_memo.get(k).cloned());
+        let keep_apce = apce_key.is_some() && memo_apce.is_none();
         let mut q_out =
             self.feature_pass(query_frames, &pair.query, &vocabulary, keep_apce, &counter)?;
         timings.features_s = t.elapsed().as_secs_f64();
@@ -1205,9 +1220,12 @@ impl Study {
             let a = apce(&pairs)?;
             counter.add(pairs.len() as u64);
             timings.apce_s = t.elapsed().as_secs_f64();
+            if let Some(k) = apce_key {
+                apce_memo.insert(k, a.clone());
+            }
             Some(a)
         } else {
-            None
+            memo_apce
         };
 
         let pictures = if self.pictures {
