@@ -2,6 +2,7 @@
 InstanceNormalization nodes, metadata, style codes and reference files."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import onnx
@@ -213,3 +214,22 @@ def test_int8_quantisation_keeps_the_metadata_and_the_output(munit_export, frame
     a = run_onnx(model, {"x": x, "s": s})[0]
     b = run_onnx(out, {"x": x, "s": s})[0]
     assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > 0.95
+
+
+@pytest.mark.parametrize("folder", ["translator", "cyclegan"])
+def test_shipped_models_match_their_pytorch_reference_outputs(folder):
+    """The PyTorch outputs saved at export (reference/) against ONNX Runtime now, ≤ 1e-4."""
+    ref = Path(__file__).resolve().parents[2] / "data" / "models" / folder / "reference"
+    doc = json.loads((ref / "reference.json").read_text())
+    checked = 0
+    for case in doc["cases"]:
+        feeds = {
+            t["name"]: np.fromfile(ref / t["file"], dtype="<f4").reshape(t["shape"])
+            for t in case["inputs"]
+        }
+        got = run_onnx(ref.parent / case["model"], feeds)
+        for out, g in zip(case["outputs"], got):
+            want = np.fromfile(ref / out["file"], dtype="<f4").reshape(out["shape"])
+            assert max_abs_diff(g, want) <= 1e-4, case["model"]
+            checked += 1
+    assert checked >= 1
