@@ -33,11 +33,14 @@ const BORDER: u32 = 4;
 const GREEN: [u8; 3] = [20, 160, 60];
 const RED: [u8; 3] = [210, 40, 40];
 
-/// One line of a sheet: a caption and up to three cells (image, optional frame colour).
+/// One cell of a sheet: an image and the colour of its frame, if framed.
+type Cell<'a> = (&'a GrayImage, Option<[u8; 3]>);
+
+/// One line of a sheet: a caption and up to three cells (an empty one stays blank).
 struct Line<'a> {
     caption: String,
     caption_colour: RGBColor,
-    cells: Vec<Option<(&'a GrayImage, Option<[u8; 3]>)>>,
+    cells: Vec<Option<Cell<'a>>>,
 }
 
 fn scaled_height(img: &GrayImage) -> u32 {

@@ -314,6 +314,7 @@ impl Translator {
     /// Translates one raw frame to an 8-bit image of the frame's width and, for a model with
     /// a top crop ([`InputLayout::kept_rows`](super::InputLayout::kept_rows)), the kept rows'
     /// height (the frame's height otherwise).
+    ///
     /// With a cache folder ([`TranslatorOptions::cache_dir`]) the translation comes from the
     /// cache when it holds one, and goes into it otherwise.
     pub fn translate(&self, frame: &ThermalFrame) -> Result<GrayImage> {
