@@ -12,7 +12,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::condition_grid::{Condition, GridResult, GRID_HOURS};
-use super::plot::{plot_error, register_font, FONT_FAMILY};
+use super::plot::{encode_rgb_png, plot_error, register_font, FONT_FAMILY};
 use crate::atomic::write_bytes_atomic;
 use crate::error::Result;
 use crate::synth::ClimateName;
@@ -137,12 +137,7 @@ pub fn render_heat_map_png(g: &GridResult) -> Result<Vec<u8>> {
         }
         root.present().map_err(plot_error)?;
     }
-    let image = image::RgbImage::from_raw(w, h, rgb).expect("buffer of the plot's size");
-    let mut png = Vec::new();
-    image
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(plot_error)?;
-    Ok(png)
+    encode_rgb_png(w, h, rgb)
 }
 
 /// Writes [`render_heat_map_png`] to `path` atomically.

@@ -41,6 +41,18 @@ pub(crate) fn plot_error(e: impl std::fmt::Display) -> Error {
     Error::param("plot", e.to_string())
 }
 
+/// PNG bytes of a `width × height` RGB buffer a drawing was made in (its size is the
+/// drawing's by construction).
+pub(crate) fn encode_rgb_png(width: u32, height: u32, rgb: Vec<u8>) -> Result<Vec<u8>> {
+    let image =
+        image::RgbImage::from_raw(width, height, rgb).expect("buffer of the drawing's size");
+    let mut png = Vec::new();
+    image
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(plot_error)?;
+    Ok(png)
+}
+
 /// Size of the plot, pixels.
 pub const PLOT_SIZE: (u32, u32) = (900, 640);
 
@@ -98,12 +110,7 @@ pub fn render_pr_png(result: &StudyResult) -> Result<Vec<u8>> {
             .map_err(plot_error)?;
         root.present().map_err(plot_error)?;
     }
-    let image = image::RgbImage::from_raw(w, h, rgb).expect("buffer of the plot's size");
-    let mut png = Vec::new();
-    image
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(plot_error)?;
-    Ok(png)
+    encode_rgb_png(w, h, rgb)
 }
 
 /// Writes [`render_pr_png`] to `path` atomically.

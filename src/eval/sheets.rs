@@ -18,7 +18,7 @@
 use plotters::prelude::*;
 
 use super::pictures::RowPictures;
-use super::plot::{plot_error, register_font, FONT_FAMILY};
+use super::plot::{encode_rgb_png, plot_error, register_font, FONT_FAMILY};
 use crate::error::Result;
 use crate::frame::GrayImage;
 
@@ -117,12 +117,7 @@ fn render(title: &str, heads: &[&str], lines: &[Line<'_>]) -> Result<Vec<u8>> {
         }
         root.present().map_err(plot_error)?;
     }
-    let image = image::RgbImage::from_raw(width, height, rgb).expect("buffer of the sheet's size");
-    let mut png = Vec::new();
-    image
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(plot_error)?;
-    Ok(png)
+    encode_rgb_png(width, height, rgb)
 }
 
 /// The retrieval sheet of row `label` as PNG bytes; `None` when the row kept no examples.
