@@ -16,9 +16,10 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::demo::{cached_world, EVAL_PREFIX};
-use thermal_vpr::eval::{NoDemoProgress, NoStudyProgress, Study, StudyResult, VocabularySource};
+use thermal_vpr::eval::{NoDemoProgress, Study, StudyResult, VocabularySource};
 use thermal_vpr::synth::{TimeOfDay, WorldParams};
 use thermal_vpr::vocabulary::Vocabulary;
+use thermal_vpr::NoProgress;
 
 fn study(data: &Dataset, vocabulary: &Arc<Vocabulary>, threads: usize) -> Study {
     Study::builder()
@@ -70,7 +71,7 @@ fn bench(c: &mut Criterion) {
         b.iter_custom(|iters| {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
-                let r = s.run(&NoStudyProgress).expect("study run");
+                let r = s.run(&NoProgress).expect("study run");
                 total += post_load(&r);
                 last = Some(r);
             }

@@ -20,21 +20,21 @@ use thermal_vpr::eval::condition_grid::{
     render_grid_markdown, render_sthereo_markdown, run_grid, run_sthereo_cell, GridConfig,
 };
 use thermal_vpr::eval::demo::DemoProgress;
-use thermal_vpr::eval::{StudyEvent, StudyProgress};
-use thermal_vpr::synth::Progress;
+use thermal_vpr::progress::{Progress, ProgressEvent};
+use thermal_vpr::synth::Progress as WorldProgress;
 
 struct Log {
     start: Instant,
     last: AtomicU64,
 }
 
-impl StudyProgress for Log {
-    fn report(&self, e: &StudyEvent<'_>) {
+impl Progress for Log {
+    fn report(&self, e: &ProgressEvent<'_>) {
         if e.done == e.total {
             eprintln!(
                 "[{:6.0} s] {} {} ({} units)",
                 self.start.elapsed().as_secs_f64(),
-                e.row.unwrap_or("-"),
+                e.task.unwrap_or("-"),
                 e.stage.name(),
                 e.total
             );
@@ -43,17 +43,17 @@ impl StudyProgress for Log {
 }
 
 impl DemoProgress for Log {
-    fn world(&self, prefix: &str, p: Progress) {
+    fn world(&self, prefix: &str, p: WorldProgress) {
         match p {
-            Progress::Stage(s) => eprintln!(
+            WorldProgress::Stage(s) => eprintln!(
                 "[{:6.0} s] {prefix}: {s}",
                 self.start.elapsed().as_secs_f64()
             ),
-            Progress::Sequence { name, frames } => eprintln!(
+            WorldProgress::Sequence { name, frames } => eprintln!(
                 "[{:6.0} s] {prefix}: {name} ({frames} frames)",
                 self.start.elapsed().as_secs_f64()
             ),
-            Progress::Frame => {
+            WorldProgress::Frame => {
                 self.last.fetch_add(1, Ordering::Relaxed);
             }
         }

@@ -64,9 +64,9 @@ pub enum Error {
     },
 
     /// A file of ours or of a peer library (vocabulary, database, pose CSV, ...) that is
-    /// malformed: bad magic, unsupported version, checksum mismatch, truncation, an
-    /// out-of-range field. `source` names the file (or "<memory>" for a byte slice);
-    /// `location` is a line or byte offset where one is known.
+    /// malformed: bad magic, unsupported version, truncation, an out-of-range field (a checksum
+    /// mismatch is [`Error::Checksum`]). `source` names the file (or "<memory>" for a byte
+    /// slice); `location` is a line or byte offset where one is known.
     #[error("{source_name}{}: {reason}", location.as_ref().map(|l| format!(" ({l})")).unwrap_or_default())]
     Format {
         /// The file (or "<memory>").
@@ -75,6 +75,34 @@ pub enum Error {
         location: Option<String>,
         /// What is wrong.
         reason: String,
+    },
+
+    /// A checksummed file (vocabulary, database, loop-detector state) whose stored checksum
+    /// does not match its bytes: the file is corrupt (a torn copy, a flipped bit). Nothing of it
+    /// was used.
+    #[error("{source_name} (byte {at}): checksum mismatch (stored {stored:#x}, computed {computed:#x}): the file is corrupt")]
+    Checksum {
+        /// The file (or "<memory>").
+        source_name: String,
+        /// Byte offset of the stored checksum.
+        at: u64,
+        /// The checksum the file stores.
+        stored: u64,
+        /// The checksum of its bytes.
+        computed: u64,
+    },
+
+    /// A file built on another vocabulary than the one given (a database or a loop-detector
+    /// state records the [`Vocabulary::fingerprint`](crate::Vocabulary::fingerprint) of the
+    /// vocabulary its vectors came from): its word ids would mean other words.
+    #[error("{source_name}: vocabulary fingerprint mismatch: the file was built with {found:#018x}, the vocabulary given is {expected:#018x}")]
+    VocabularyMismatch {
+        /// The file (or "<memory>").
+        source_name: String,
+        /// The fingerprint the file records.
+        found: u64,
+        /// The fingerprint of the vocabulary given.
+        expected: u64,
     },
 
     /// A dataset folder that lacks a file or sequence, or whose files disagree.

@@ -242,6 +242,14 @@ pub fn save_gray_png(image: &GrayImage, path: impl AsRef<Path>) -> Result<()> {
     })
 }
 
+/// True for the file names [`ThermalFrame::load`] reads as images: the extensions `png`,
+/// `tif` and `tiff`, in any case (the content is checked when the file is decoded).
+pub fn is_image_file(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "tif" | "tiff"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

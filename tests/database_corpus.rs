@@ -1,6 +1,6 @@
 //! The committed corpus of hostile database files (`tests/corpus/database/`): each must be
-//! refused with a typed `Error::Format` naming what is wrong, without panicking; `ok-*` files
-//! must load. `regenerate_database_corpus` (ignored) rewrites the files from the recipes
+//! refused with a typed error naming the file and what is wrong (`Error::Format`, or
+//! `Error::Checksum` for a corrupt file), without panicking; `ok-*` files must load. `regenerate_database_corpus` (ignored) rewrites the files from the recipes
 //! below: `cargo test --test database_corpus -- --ignored regenerate`.
 
 use std::path::PathBuf;
@@ -31,6 +31,25 @@ fn valid() -> Vec<u8> {
     )
     .unwrap();
     db.to_bytes(0x5eed)
+}
+
+/// The manifest `valid()` stores (no pipeline, no label).
+const EMPTY_MANIFEST: &[u8] = br#"{"version":1,"pipeline":null,"labels":[]}"#;
+
+/// `valid()` with its manifest replaced by `json` (payload length and checksum made
+/// consistent).
+fn with_manifest(json: &[u8]) -> Vec<u8> {
+    let v = valid();
+    let entries_end = v.len() - 8 - EMPTY_MANIFEST.len() - 8;
+    assert_eq!(&v[entries_end + 8..v.len() - 8], EMPTY_MANIFEST);
+    let mut b = v[..entries_end].to_vec();
+    b.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    b.extend_from_slice(json);
+    let payload = (b.len() - 48) as u64;
+    b[40..48].copy_from_slice(&payload.to_le_bytes());
+    b.extend_from_slice(&[0; 8]);
+    fix_checksum(&mut b);
+    b
 }
 
 fn fix_checksum(b: &mut [u8]) {
@@ -124,7 +143,57 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         (
             "trailing-bytes.tvdb",
             patched(&[(28, &2u32.to_le_bytes())]),
-            "after the last entry",
+            "manifest length",
+        ),
+        (
+            "ok-manifest.tvdb",
+            with_manifest(
+                br#"{"version":1,"pipeline":{"preprocess":"clahe","extractor":"native","features":500,"selection":"orbslam"},"labels":[[0,"a.png"],[2,"c.png"]]}"#,
+            ),
+            "",
+        ),
+        (
+            "manifest-not-json.tvdb",
+            with_manifest(b"{\"version\":1,"),
+            "manifest is not valid",
+        ),
+        (
+            "manifest-unknown-field.tvdb",
+            with_manifest(br#"{"version":1,"pipeline":null,"labels":[],"extra":0}"#),
+            "unknown field",
+        ),
+        (
+            "manifest-version-2.tvdb",
+            with_manifest(br#"{"version":2,"pipeline":null,"labels":[]}"#),
+            "manifest version 2",
+        ),
+        (
+            "manifest-label-of-missing-entry.tvdb",
+            with_manifest(br#"{"version":1,"pipeline":null,"labels":[[1,"b.png"],[7,"x.png"]]}"#),
+            "entry 7",
+        ),
+        (
+            "manifest-labels-not-increasing.tvdb",
+            with_manifest(br#"{"version":1,"pipeline":null,"labels":[[2,"c.png"],[0,"a.png"]]}"#),
+            "not strictly increasing",
+        ),
+        (
+            "manifest-bad-pipeline.tvdb",
+            with_manifest(
+                br#"{"version":1,"pipeline":{"preprocess":"nope","extractor":"native","features":500,"selection":"orbslam"},"labels":[]}"#,
+            ),
+            "pipeline is not valid",
+        ),
+        (
+            "manifest-length-too-large.tvdb",
+            {
+                let mut b = valid();
+                let at = b.len() - 8 - EMPTY_MANIFEST.len() - 8;
+                b[at..at + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+                fix_checksum(&mut b);
+                b
+            },
+            "needs more than",
         ),
         (
             "entry-id-not-below-next-id.tvdb",
@@ -219,6 +288,12 @@ fn corpus_files_give_typed_errors() {
             assert_eq!(db.len(), 3);
         } else {
             match loaded {
+                Err(Error::Checksum { source_name, .. }) if *name == "bad-checksum.tvdb" => {
+                    assert!(
+                        source_name.ends_with(name),
+                        "{name}: error names {source_name}"
+                    );
+                }
                 Err(Error::Format {
                     source_name,
                     reason,
@@ -257,9 +332,20 @@ fn fingerprint_mismatch_is_a_typed_error() {
     let path = corpus_dir().join("ok-small.tvdb");
     assert!(Database::load(&path, Some(0x5eed)).is_ok());
     match Database::load(&path, Some(1)) {
-        Err(Error::Format { reason, .. }) => assert!(reason.contains("fingerprint mismatch")),
+        Err(Error::VocabularyMismatch {
+            found, expected, ..
+        }) => assert_eq!((found, expected), (0x5eed, 1)),
         other => panic!("expected a fingerprint error, got {other:?}"),
     }
+    // The manifest loads back as written.
+    let db = Database::load(corpus_dir().join("ok-manifest.tvdb"), None).unwrap();
+    assert_eq!(db.label(0), Some("a.png"));
+    assert_eq!(db.label(1), None);
+    assert_eq!(db.pipeline().map(|p| p.features), Some(500));
+    assert_eq!(
+        db.to_bytes(0x5eed),
+        std::fs::read(corpus_dir().join("ok-manifest.tvdb")).unwrap()
+    );
     assert!(matches!(
         Database::load(corpus_dir().join("missing.tvdb"), None),
         Err(Error::Io { .. })

@@ -6,9 +6,9 @@ use std::path::Path;
 use thermal_vpr::dataset::fixture::{write_fixture, FixtureSpec, FixtureTexture};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::{
-    write_outputs, NoStudyProgress, Study, StudyEvent, StudyResult, TrainingSet, VocabularyOrigin,
-    VocabularySource,
+    write_outputs, Study, StudyResult, TrainingSet, VocabularyOrigin, VocabularySource,
 };
+use thermal_vpr::progress::{NoProgress, ProgressEvent};
 use thermal_vpr::vocabulary::TrainParams;
 
 /// Frames per drive; with 2 m between frames and `sample_m` 1 every frame is kept.
@@ -74,7 +74,7 @@ fn run(data: &Dataset, source: VocabularySource, rows: &[&str]) -> StudyResult {
         .threads(2)
         .build()
         .unwrap()
-        .run(&NoStudyProgress)
+        .run(&NoProgress)
         .unwrap()
 }
 
@@ -145,11 +145,11 @@ fn study_over_the_fixture_writes_consistent_files_and_caches_vocabularies() {
         .threads(2)
         .build()
         .unwrap()
-        .run(&|e: &StudyEvent<'_>| {
+        .run(&|e: &ProgressEvent<'_>| {
             events
                 .lock()
                 .unwrap()
-                .push((e.row.map(String::from), e.stage, e.done, e.total))
+                .push((e.task.map(String::from), e.stage, e.done, e.total))
         })
         .unwrap();
     check_consistent(&first);
@@ -337,7 +337,7 @@ fn bad_settings_are_typed_errors() {
     assert!(msg(base().radii([25.0, 25.0]).build()).contains("twice"));
     assert!(Study::builder().build().is_err());
     // A missing vocabulary file fails when the study runs, naming the file.
-    let e = base().build().unwrap().run(&NoStudyProgress).unwrap_err();
+    let e = base().build().unwrap().run(&NoProgress).unwrap_err();
     assert!(e.to_string().contains("nope.tvv"), "{e}");
 }
 
@@ -372,7 +372,7 @@ fn translator_rows_get_apce_and_the_paper_column() {
         })
         .build()
         .unwrap()
-        .run(&NoStudyProgress)
+        .run(&NoProgress)
         .unwrap();
     check_consistent(&result);
     let labels: Vec<&str> = result.rows.iter().map(|r| r.label.as_str()).collect();
@@ -496,7 +496,7 @@ fn select_style_scores_every_candidate_and_stores_the_best_as_the_default() {
         seed: 5,
         ..StyleSearch::default()
     };
-    let s = select_style(&model, split(), &search, &options, &NoStudyProgress).unwrap();
+    let s = select_style(&model, split(), &search, &options, &NoProgress).unwrap();
     assert_eq!(s.queries, FRAMES);
     let seeds: Vec<u64> = s.candidates.iter().map(|c| c.seed).collect();
     assert_eq!(seeds, [5, 6, 7]);
@@ -518,7 +518,7 @@ fn select_style_scores_every_candidate_and_stores_the_best_as_the_default() {
     assert_eq!(t.style().unwrap(), s.best().code.as_slice());
 
     let cyclegan = root.join("tests/models/cyclegan_gray.onnx");
-    let e = select_style(&cyclegan, split(), &search, &options, &NoStudyProgress).unwrap_err();
+    let e = select_style(&cyclegan, split(), &search, &options, &NoProgress).unwrap_err();
     assert!(
         matches!(e, thermal_vpr::Error::Model { .. })
             && e.to_string().contains("cyclegan_gray.onnx")
@@ -551,7 +551,7 @@ fn several_query_sequences_split_into_the_single_query_studies() {
             .threads(2)
             .build()
             .unwrap()
-            .run(&NoStudyProgress)
+            .run(&NoProgress)
             .unwrap()
     };
     let both = study(&["valley_evening", "valley_night"]);

@@ -18,7 +18,8 @@ use std::sync::Arc;
 use thermal_vpr::loop_closure::{
     Detection, DetectionStatus, GeometricModel, KeyframeInput, LoopDetector, LoopDetectorParams,
 };
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, KeyPoint};
 
 struct Rng(u64);

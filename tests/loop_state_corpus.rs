@@ -10,7 +10,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use thermal_vpr::loop_closure::{KeyframeInput, LoopDetector, LoopDetectorParams, Strategy};
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, Error, KeyPoint};
 
 fn corpus_dir() -> PathBuf {
@@ -563,6 +564,8 @@ fn hostile_state_files_are_refused_with_typed_errors() {
                     "{name}: {reason:?} does not mention {needle:?}"
                 );
             }
+            Err(Error::Checksum { .. }) if *name == "bad-checksum.tvlc" => {}
+            Err(Error::VocabularyMismatch { .. }) if *name == "other-vocabulary.tvlc" => {}
             Err(e) => panic!("{name}: not a Format error: {e:?}"),
         }
     }

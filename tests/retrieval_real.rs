@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use thermal_vpr::database::{Database, DirectIndex};
 use thermal_vpr::features::orb::{OrbExtractor, OrbParams};
 use thermal_vpr::preprocess::{Preprocessor, Rescale};
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, Extractor, ThermalFrame};
 
 fn descriptors(paths: &[std::path::PathBuf]) -> Vec<Vec<Descriptor>> {

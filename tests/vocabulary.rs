@@ -6,10 +6,9 @@
 
 use proptest::prelude::*;
 use thermal_vpr::bow::BowVector;
+use thermal_vpr::progress::{NoProgress, ProgressEvent, Stage};
 use thermal_vpr::scoring::ScoringType;
-use thermal_vpr::vocabulary::{
-    NoProgress, TrainParams, TrainProgress, TrainStage, Vocabulary, WeightingType,
-};
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary, WeightingType};
 use thermal_vpr::{Descriptor, Error};
 
 /// SplitMix64, for test data only.
@@ -312,17 +311,17 @@ fn same_seed_same_bytes_on_one_and_two_threads() {
 #[test]
 fn progress_reaches_the_totals() {
     let images = clustered(10, 300, 50, 3);
-    let last = std::sync::Mutex::new(Vec::<TrainProgress>::new());
-    let report = |p: TrainProgress| last.lock().unwrap().push(p);
+    let last = std::sync::Mutex::new(Vec::<(Stage, u64, u64)>::new());
+    let report = |e: &ProgressEvent<'_>| last.lock().unwrap().push((e.stage, e.done, e.total));
     Vocabulary::train(&images, &TrainParams::default(), &report).unwrap();
     let reports = last.into_inner().unwrap();
     let ends = |stage| {
-        let r: Vec<_> = reports.iter().filter(|p| p.stage == stage).collect();
-        assert!(r.iter().all(|p| p.done <= p.total));
-        r.iter().map(|p| (p.done, p.total)).max().unwrap()
+        let r: Vec<_> = reports.iter().filter(|p| p.0 == stage).collect();
+        assert!(r.iter().all(|p| p.1 <= p.2));
+        r.iter().map(|p| (p.1, p.2)).max().unwrap()
     };
-    assert_eq!(ends(TrainStage::Clustering), (3000, 3000));
-    assert_eq!(ends(TrainStage::Weighting), (10, 10));
+    assert_eq!(ends(Stage::Clustering), (3000, 3000));
+    assert_eq!(ends(Stage::Weighting), (10, 10));
 }
 
 #[test]

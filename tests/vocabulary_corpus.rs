@@ -8,7 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, Error};
 
 fn corpus() -> PathBuf {

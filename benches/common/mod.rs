@@ -17,7 +17,8 @@ pub mod native_drive;
 
 use std::path::{Path, PathBuf};
 
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::Descriptor;
 
 /// The crate root.

@@ -12,7 +12,8 @@ use std::path::PathBuf;
 
 use thermal_vpr::features::{OrbExtractor, OrbParams};
 use thermal_vpr::preprocess::Rescale;
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, Extractor, Preprocessor, ThermalFrame};
 
 use super::cache_dir;

@@ -14,7 +14,8 @@ use std::sync::{Arc, OnceLock};
 
 use libfuzzer_sys::fuzz_target;
 use thermal_vpr::loop_closure::{KeyframeInput, LoopDetector};
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
+use thermal_vpr::progress::NoProgress;
 use thermal_vpr::{Descriptor, KeyPoint};
 
 const HEADER_LEN: usize = 32;

@@ -1,11 +1,11 @@
-//! The database file format (version 2): little-endian, checksummed, every length checked
+//! The database file format (version 3): little-endian, checksummed, every length checked
 //! against the bytes actually present before anything is allocated.
 //!
 //! ```text
 //! offset  size  field
 //!      0     8  magic            89 'T' 'V' 'P' 'R' 'D' 'B' 0A   (PNG-style: catches 7-bit
 //!                                                                 and newline-converting copies)
-//!      8     4  version          u32 = 2
+//!      8     4  version          u32 = 3
 //!     12     1  scoring          DBoW2 code: 0 L1, 1 L2, 2 χ², 3 KL, 4 Bhattacharyya, 5 Dot
 //!     13     1  direct index     0 none, 1 levels
 //!     14     2  reserved         0
@@ -22,14 +22,17 @@
 //!                 if m ≠ none: m × u32 node ids (strictly increasing),
 //!                              m × u32 feature counts (≥ 1),
 //!                              Σcounts × u32 feature indices (non-decreasing per node)
+//!        8  manifest length  u64 = j
+//!        j  manifest         UTF-8 JSON (see [`manifest`](super::manifest)): pipeline spec
+//!                            and entry labels, each label's id a live entry
 //!    end−8   8  XXH3-64 (seed 0, crate twox-hash) of every byte before it
 //! ```
 //!
-//! Version 1 (the same layout with a trailing CRC-32) is refused as an unsupported version:
-//! version 2 uses the vocabulary format's checksum, so the crate needs one hash only (XXH3
-//! runs near memory speed on one core, see [`vocabulary::io`](crate::vocabulary::io), and
-//! its 64 bits make an accidental match of a corrupted file negligible), and no tool wrote
-//! version 1 files.
+//! Version 3 added the manifest, which before lived in a `<db>.json` sidecar written after the
+//! database: a kill between the two renames left a database beside another's labels, and a
+//! mismatched sidecar was accepted. Versions 1 (a trailing CRC-32) and 2 (no manifest) are
+//! refused as unsupported versions (no released tool wrote them); rebuild such a database
+//! with `tvpr index`.
 //!
 //! The posting lists are not stored: they are rebuilt from the entries on load (two passes:
 //! count per word, then fill lists allocated to their exact size), which keeps the file
@@ -42,6 +45,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::inverted_index::InvertedIndex;
+use super::manifest::{Manifest, ManifestJson, MANIFEST_VERSION};
 use super::{Database, DirectIndex, Entry, EntryId, MAX_VALUE};
 use crate::bow::{BowVector, FeatureVector};
 use crate::envelope::Envelope;
@@ -52,7 +56,7 @@ use twox_hash::XxHash3_64;
 /// The first 8 bytes of a database file.
 pub const MAGIC: [u8; 8] = *b"\x89TVPRDB\n";
 /// The format version written by this build (and the only one it reads).
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Length of the fixed header.
 pub const HEADER_LEN: usize = 48;
 /// Length of the trailing checksum (XXH3-64).
@@ -80,12 +84,13 @@ impl Database {
     /// no copy of the database is built in memory.
     pub fn save(&self, path: impl AsRef<Path>, vocabulary_fingerprint: u64) -> Result<()> {
         let path = path.as_ref();
+        let manifest = self.manifest_bytes();
         crate::atomic::write_atomic(path, |w| {
             let mut out = HashWriter {
                 inner: w,
                 hasher: XxHash3_64::new(),
             };
-            self.write_body(&mut out, vocabulary_fingerprint)
+            self.write_body(&mut out, vocabulary_fingerprint, &manifest)
                 .map_err(|e| Error::io(path, e))?;
             let sum = out.hasher.finish();
             out.inner
@@ -96,8 +101,9 @@ impl Database {
 
     /// The file image [`save`](Self::save) writes, in memory.
     pub fn to_bytes(&self, vocabulary_fingerprint: u64) -> Vec<u8> {
-        let mut bytes = Vec::with_capacity(self.file_len());
-        self.write_body(&mut bytes, vocabulary_fingerprint)
+        let manifest = self.manifest_bytes();
+        let mut bytes = Vec::with_capacity(self.file_len(&manifest));
+        self.write_body(&mut bytes, vocabulary_fingerprint, &manifest)
             .expect("writing to a Vec cannot fail");
         let sum = XxHash3_64::oneshot(&bytes);
         bytes.extend_from_slice(&sum.to_le_bytes());
@@ -129,25 +135,38 @@ impl Database {
         Ok(header.fingerprint)
     }
 
-    fn file_len(&self) -> usize {
-        HEADER_LEN + self.payload_len() as usize + CHECKSUM_LEN
+    fn file_len(&self, manifest: &[u8]) -> usize {
+        HEADER_LEN + self.payload_len(manifest) as usize + CHECKSUM_LEN
     }
 
-    fn payload_len(&self) -> u64 {
-        self.entries
-            .iter()
-            .flatten()
-            .map(|e| {
-                let fv = e.features.as_ref().map_or(0, |f| {
-                    8 * f.len() as u64
-                        + 4 * f.entries().iter().map(|(_, l)| l.len() as u64).sum::<u64>()
-                });
-                MIN_RECORD_LEN + 12 * e.bow.len() as u64 + fv
-            })
-            .sum()
+    /// The manifest as stored (see [`manifest`](super::manifest)).
+    fn manifest_bytes(&self) -> Vec<u8> {
+        serde_json::to_vec(&ManifestJson::from(&self.manifest))
+            .expect("a manifest of strings and numbers serialises")
     }
 
-    fn write_body(&self, w: &mut impl Write, fingerprint: u64) -> std::io::Result<()> {
+    fn payload_len(&self, manifest: &[u8]) -> u64 {
+        8 + manifest.len() as u64
+            + self
+                .entries
+                .iter()
+                .flatten()
+                .map(|e| {
+                    let fv = e.features.as_ref().map_or(0, |f| {
+                        8 * f.len() as u64
+                            + 4 * f.entries().iter().map(|(_, l)| l.len() as u64).sum::<u64>()
+                    });
+                    MIN_RECORD_LEN + 12 * e.bow.len() as u64 + fv
+                })
+                .sum::<u64>()
+    }
+
+    fn write_body(
+        &self,
+        w: &mut impl Write,
+        fingerprint: u64,
+        manifest: &[u8],
+    ) -> std::io::Result<()> {
         let (di_kind, di_levels) = match self.direct_index {
             DirectIndex::None => (0u8, 0u32),
             DirectIndex::Levels(l) => (1, l),
@@ -162,7 +181,7 @@ impl Database {
         header[24..28].copy_from_slice(&self.next_id.to_le_bytes());
         header[28..32].copy_from_slice(&(self.live as u32).to_le_bytes());
         header[32..40].copy_from_slice(&fingerprint.to_le_bytes());
-        header[40..48].copy_from_slice(&self.payload_len().to_le_bytes());
+        header[40..48].copy_from_slice(&self.payload_len(manifest).to_le_bytes());
         w.write_all(&header)?;
         let mut buf = Vec::new();
         for (&id, entry) in self.slot_ids.iter().zip(&self.entries) {
@@ -197,22 +216,19 @@ impl Database {
             }
             w.write_all(&buf)?;
         }
-        Ok(())
+        w.write_all(&(manifest.len() as u64).to_le_bytes())?;
+        w.write_all(manifest)
     }
 
     fn parse(bytes: &[u8], name: &str, expected_fingerprint: Option<u64>) -> Result<Self> {
         let header = Header::read(bytes, name)?;
         if let Some(expected) = expected_fingerprint {
             if expected != header.fingerprint {
-                return Err(Error::format_at(
-                    name,
-                    "byte 32",
-                    format!(
-                        "vocabulary fingerprint mismatch: the file was built with \
-                         {:#018x}, expected {expected:#018x}",
-                        header.fingerprint
-                    ),
-                ));
+                return Err(Error::VocabularyMismatch {
+                    source_name: name.to_string(),
+                    found: header.fingerprint,
+                    expected,
+                });
             }
         }
         let mut r = Reader {
@@ -252,13 +268,15 @@ impl Database {
             };
             records.push((id, Entry { bow, features }));
         }
+        let manifest = r.manifest(&records)?;
         if r.pos != r.bytes.len() {
             return Err(r.error_at(
                 r.pos,
-                format!("{} bytes after the last entry", r.bytes.len() - r.pos),
+                format!("{} bytes after the manifest", r.bytes.len() - r.pos),
             ));
         }
         db.build(records);
+        db.manifest = manifest;
         Ok(db)
     }
 
@@ -304,10 +322,12 @@ impl Header {
         let stored = u64_at(body.len());
         let computed = XxHash3_64::oneshot(body);
         if stored != computed {
-            return Err(fail(
-                body.len(),
-                format!("checksum mismatch (stored {stored:#018x}, computed {computed:#018x}): the file is corrupt"),
-            ));
+            return Err(Error::Checksum {
+                source_name: name.to_string(),
+                at: body.len() as u64,
+                stored,
+                computed,
+            });
         }
         let scoring = ScoringType::from_code(bytes[12])
             .ok_or_else(|| fail(12, format!("unknown scoring code {}", bytes[12])))?;
@@ -381,6 +401,51 @@ impl Reader<'_> {
         let s = &self.bytes[self.pos..self.pos + n];
         self.pos += n;
         Ok(s)
+    }
+
+    /// The manifest after the entries: its length, then JSON whose labels name entries of
+    /// `records` (sorted by id).
+    fn manifest(&mut self, records: &[(EntryId, Entry)]) -> Result<Manifest> {
+        let len = u64::from_le_bytes(self.take(8)?.try_into().unwrap());
+        self.check_room(len, 1, "manifest length")?;
+        let json_at = self.pos;
+        let raw = self.take(len as usize)?;
+        let json: ManifestJson = serde_json::from_slice(raw)
+            .map_err(|e| self.error_at(json_at, format!("manifest is not valid: {e}")))?;
+        if json.version != MANIFEST_VERSION {
+            return Err(self.error_at(
+                json_at,
+                format!(
+                    "unsupported manifest version {} (this build reads {MANIFEST_VERSION})",
+                    json.version
+                ),
+            ));
+        }
+        if let Some(spec) = &json.pipeline {
+            spec.validate().map_err(|e| {
+                self.error_at(json_at, format!("manifest pipeline is not valid: {e}"))
+            })?;
+        }
+        let mut labels = std::collections::BTreeMap::new();
+        for (id, label) in json.labels {
+            if labels.last_key_value().is_some_and(|(&prev, _)| prev >= id) {
+                return Err(self.error_at(
+                    json_at,
+                    format!("manifest label ids not strictly increasing at {id}"),
+                ));
+            }
+            if records.binary_search_by_key(&id, |(e, _)| *e).is_err() {
+                return Err(self.error_at(
+                    json_at,
+                    format!("manifest labels entry {id}, which the database does not hold"),
+                ));
+            }
+            labels.insert(id, label);
+        }
+        Ok(Manifest {
+            pipeline: json.pipeline,
+            labels,
+        })
     }
 
     fn u32(&mut self) -> Result<u32> {

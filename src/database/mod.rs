@@ -32,14 +32,18 @@
 mod direct_index;
 mod inverted_index;
 pub mod io;
+pub mod manifest;
 pub mod query;
 
 pub use direct_index::DirectIndex;
+pub use manifest::Manifest;
 pub use query::{QueryResult, ThresholdedResults, MIN_COMMON_WORDS};
 
 use crate::bow::{BowVector, FeatureVector};
 use crate::error::{Error, Result};
+use crate::pipeline::PipelineSpec;
 use crate::scoring::ScoringType;
+use crate::vocabulary::Vocabulary;
 use inverted_index::{InvertedIndex, Slot, DEAD_SLOT};
 
 /// Identifier of a database entry: 0, 1, 2, … in the order entries were added; never reused
@@ -115,6 +119,8 @@ pub struct Database {
     live_postings: usize,
     dead_postings: usize,
     index: InvertedIndex,
+    /// The pipeline spec and entry labels, saved with the entries.
+    manifest: Manifest,
 }
 
 impl Database {
@@ -138,7 +144,56 @@ impl Database {
             live_postings: 0,
             dead_postings: 0,
             index: InvertedIndex::default(),
+            manifest: Manifest::default(),
         })
+    }
+
+    /// An empty database for the vectors of `vocabulary` (its scoring and word count), with
+    /// or without a direct index.
+    ///
+    /// Fails with [`Error::InvalidParameter`] for a vocabulary of more than 2³² − 1 words.
+    pub fn for_vocabulary(vocabulary: &Vocabulary, direct_index: DirectIndex) -> Result<Self> {
+        let words = u32::try_from(vocabulary.word_count())
+            .map_err(|_| Error::param("vocabulary", "more than 2^32 - 1 words"))?;
+        Self::new(vocabulary.scoring(), words, direct_index)
+    }
+
+    /// The manifest: pipeline spec and entry labels (see [`manifest`]).
+    pub fn manifest(&self) -> &Manifest {
+        &self.manifest
+    }
+
+    /// How the database's frames became vectors, if recorded.
+    pub fn pipeline(&self) -> Option<&PipelineSpec> {
+        self.manifest.pipeline()
+    }
+
+    /// Records how the database's frames became vectors (saved in the manifest).
+    ///
+    /// Fails with [`Error::InvalidParameter`] for a spec that does not validate
+    /// ([`PipelineSpec::validate`]).
+    pub fn set_pipeline(&mut self, spec: Option<PipelineSpec>) -> Result<()> {
+        if let Some(s) = &spec {
+            s.validate()?;
+        }
+        self.manifest.pipeline = spec;
+        Ok(())
+    }
+
+    /// Labels entry `id` (e.g. with the image it was made from), replacing any label it had.
+    ///
+    /// Fails with [`Error::InvalidParameter`] when there is no such entry.
+    pub fn set_label(&mut self, id: EntryId, label: impl Into<String>) -> Result<()> {
+        if !self.contains(id) {
+            return Err(Error::param("id", format!("no entry {id} in the database")));
+        }
+        self.manifest.labels.insert(id, label.into());
+        Ok(())
+    }
+
+    /// The label of entry `id`, if it has one.
+    pub fn label(&self, id: EntryId) -> Option<&str> {
+        self.manifest.label(id)
     }
 
     /// Adds an entry and returns its id (the previous id + 1, starting at 0).
@@ -207,6 +262,7 @@ impl Database {
             .take()
             .ok_or_else(|| Error::param("id", format!("no entry {id} in the database")))?;
         let n = entry.bow.len();
+        self.manifest.labels.remove(&id);
         self.live -= 1;
         self.live_postings -= n;
         self.dead_postings += n;

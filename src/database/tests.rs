@@ -447,7 +447,10 @@ fn truncated_and_bit_flipped_files_are_typed_errors() {
         let mut b = bytes.clone();
         b[bit / 8] ^= 1 << (bit % 8);
         assert!(
-            matches!(Database::from_bytes(&b, None), Err(Error::Format { .. })),
+            matches!(
+                Database::from_bytes(&b, None),
+                Err(Error::Format { .. } | Error::Checksum { .. })
+            ),
             "bit {bit} flipped"
         );
     }
@@ -477,7 +480,8 @@ fn hostile_fields_behind_a_valid_checksum_are_typed_errors() {
     // counts at 92, features at 100.
     let patches: &[(usize, &[u8], &str)] = &[
         (8, &1u32.to_le_bytes(), "version 1 (CRC-32)"),
-        (8, &3u32.to_le_bytes(), "version 3"),
+        (8, &2u32.to_le_bytes(), "version 2 (no manifest)"),
+        (8, &4u32.to_le_bytes(), "version 4"),
         (12, &[9], "scoring"),
         (13, &[7], "direct index kind"),
         (14, &[1], "reserved"),

@@ -175,13 +175,6 @@ pub(crate) fn folder_name(dir: &Path) -> String {
         .unwrap_or_else(|| dir.display().to_string())
 }
 
-/// True for the image extensions the loaders accept (`png`, `tif`, `tiff`, any case).
-pub(crate) fn is_image_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "png" | "tif" | "tiff"))
-}
-
 /// Lists a folder's images named `<integer>.<ext>`, sorted by that integer. Other image files
 /// are reported in `warnings`; a timestamp repeated under two extensions keeps the first (in
 /// name order) with a warning.
@@ -232,7 +225,7 @@ pub(crate) fn list_image_files(dir: &Path) -> Result<Vec<PathBuf>> {
     for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
         let path = entry.path();
-        if path.is_file() && is_image_file(&path) {
+        if path.is_file() && crate::frame::is_image_file(&path) {
             paths.push(path);
         }
     }

@@ -39,7 +39,6 @@ use std::time::Instant;
 use twox_hash::XxHash3_64;
 
 use super::condition_grid::SthereoCell;
-use super::progress::StudyProgress;
 use super::report::render_table;
 use super::result::StudyResult;
 use super::row::StudyRow;
@@ -249,7 +248,7 @@ impl DemoOutcome {
 }
 
 /// Progress of the demo: world generation (with the world's sequence prefix) and the study.
-pub trait DemoProgress: StudyProgress {
+pub trait DemoProgress: crate::progress::Progress {
     /// A step of generating the world whose sequences are named `<prefix>_...`.
     fn world(&self, prefix: &str, progress: Progress);
 }
@@ -258,8 +257,8 @@ pub trait DemoProgress: StudyProgress {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NoDemoProgress;
 
-impl StudyProgress for NoDemoProgress {
-    fn report(&self, _: &super::progress::StudyEvent<'_>) {}
+impl crate::progress::Progress for NoDemoProgress {
+    fn report(&self, _: &crate::progress::ProgressEvent<'_>) {}
 }
 
 impl DemoProgress for NoDemoProgress {

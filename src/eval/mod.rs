@@ -14,7 +14,6 @@ pub mod pictures;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod pr;
-pub mod progress;
 pub mod recall;
 pub mod report;
 pub mod result;
@@ -32,7 +31,7 @@ pub use demo::{Demo, DemoConfig, DemoOutcome, DemoProgress, DemoTimings, NoDemoP
 pub use output::{write_outputs, OutputFiles};
 pub use paper::{is_sthereo_valley_split, PaperFigures, PAPER_FIGURES};
 pub use pr::{pr_curve, PrCurve, PrPoint};
-pub use progress::{NoStudyProgress, StudyEvent, StudyProgress, StudyStage};
+
 pub use recall::{recall_at_n, RecallAtN};
 pub use report::{render_report, render_table};
 pub use result::{

@@ -11,6 +11,13 @@ use super::row::StudyRow;
 use crate::dataset::canonical_sequence_name;
 use crate::preprocess::{PreprocessSpec, Rescale};
 
+/// The sequences the paper trains on (KAIST morning, afternoon and evening; "train on KAIST,
+/// validate on Valley", `paper-method.md`): `tvpr eval`
+/// trains its vocabularies on those of them the training dataset has when neither a
+/// vocabulary nor training sequences are given.
+pub const PAPER_TRAINING_SEQUENCES: [&str; 3] =
+    ["kaist_morning", "kaist_afternoon", "kaist_evening"];
+
 /// The paper's DBoW top-1 recall and APCE for one method.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct PaperFigures {

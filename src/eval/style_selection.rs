@@ -24,13 +24,13 @@
 
 use std::path::{Path, PathBuf};
 
-use super::progress::StudyProgress;
 use super::result::StudyResult;
 use super::row::StudyRow;
 use super::study::StudyBuilder;
 use crate::error::{Error, Result};
 use crate::preprocess::translator::{seeded_style, StyleBook, Translator};
 use crate::preprocess::{PreprocessSpec, StyleChoice, TranslatorMode, TranslatorOptions};
+use crate::progress::Progress;
 
 /// The name the selected code is stored under in the styles file.
 pub const SELECTED_STYLE: &str = "selected";
@@ -243,7 +243,7 @@ pub fn select_style(
     study: StudyBuilder,
     search: &StyleSearch,
     options: &TranslatorOptions,
-    progress: &dyn StudyProgress,
+    progress: &dyn Progress,
 ) -> Result<StyleSelection> {
     let start = std::time::Instant::now();
     if search.candidates == 0 {

@@ -149,7 +149,7 @@ pub(crate) fn store(
 mod tests {
     use super::*;
     use crate::dataset::Pose;
-    use crate::vocabulary::NoProgress;
+    use crate::progress::NoProgress;
     use crate::Descriptor;
 
     fn frame(dir: &Path, i: u64) -> FrameRef {

@@ -323,22 +323,25 @@ fn parse(bytes: &[u8], name: &str, vocabulary: Arc<Vocabulary>) -> Result<LoopDe
     let body = ENVELOPE.open(bytes, name)?;
     let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
     let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
-    if u32_at(body.len()) != crc32fast::hash(body) {
-        return Err(fail(body.len(), "checksum mismatch (corrupt file)".into()));
+    let (stored, computed) = (u32_at(body.len()), crc32fast::hash(body));
+    if stored != computed {
+        return Err(Error::Checksum {
+            source_name: name.to_string(),
+            at: body.len() as u64,
+            stored: stored.into(),
+            computed: computed.into(),
+        });
     }
     if u32_at(12) != 0 {
         return Err(fail(12, "reserved field is not 0".into()));
     }
     let fingerprint = u64_at(16);
     if fingerprint != vocabulary.fingerprint() {
-        return Err(fail(
-            16,
-            format!(
-                "vocabulary fingerprint mismatch: the state was saved with {fingerprint:#018x}, \
-                 this vocabulary is {:#018x}",
-                vocabulary.fingerprint()
-            ),
-        ));
+        return Err(Error::VocabularyMismatch {
+            source_name: name.to_string(),
+            found: fingerprint,
+            expected: vocabulary.fingerprint(),
+        });
     }
     let mut r = Reader {
         bytes: body,

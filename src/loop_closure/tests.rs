@@ -5,9 +5,10 @@ use std::sync::Arc;
 
 use super::*;
 use crate::features::{Descriptor, KeyPoint};
+use crate::progress::NoProgress;
 use crate::scoring::ScoringType;
 use crate::vocabulary::rng::SplitMix64;
-use crate::vocabulary::{NoProgress, TrainParams};
+use crate::vocabulary::TrainParams;
 
 fn random_descriptors(rng: &mut SplitMix64, n: usize) -> Vec<Descriptor> {
     (0..n)

@@ -20,7 +20,8 @@
 //! descend 16 descriptors at a time with prefetching to overlap memory latency.
 //!
 //! ```
-//! use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+//! use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
+//! use thermal_vpr::NoProgress;
 //! use thermal_vpr::Descriptor;
 //!
 //! let images: Vec<Vec<Descriptor>> = (0..4u8)
@@ -52,9 +53,10 @@ use std::sync::OnceLock;
 use crate::bow::{NodeId, WordId, WordValue};
 use crate::error::Result;
 use crate::features::Descriptor;
+use crate::progress::Progress;
 use crate::scoring::ScoringType;
 
-pub use train::{NoProgress, Progress, TrainParams, TrainProgress, TrainStage};
+pub use train::TrainParams;
 pub use weighting::WeightingType;
 
 use storage::Shared;

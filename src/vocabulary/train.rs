@@ -24,7 +24,7 @@
 //! Finally the weights: for TF-IDF and IDF every training image is re-quantised through the
 //! finished tree to count the images containing each word ([`weighting`](super::weighting)).
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use crate::progress::{Progress, Stage, StageCounter};
 
 use rayon::prelude::*;
 
@@ -86,89 +86,6 @@ impl TrainParams {
     }
 }
 
-/// The phase a [`TrainProgress`] report is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TrainStage {
-    /// Growing the tree; `done` counts descriptors that have reached their leaf.
-    Clustering,
-    /// Computing IDF weights; `done` counts training images re-quantised.
-    Weighting,
-}
-
-/// A progress report: `done` of `total` units of `stage` are finished.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TrainProgress {
-    /// The phase.
-    pub stage: TrainStage,
-    /// Units finished (monotone within a stage, ends at `total`).
-    pub done: u64,
-    /// Units in the stage.
-    pub total: u64,
-}
-
-/// Receives [`TrainProgress`] reports during training, possibly from several threads at once
-/// (hence `Sync`). Any `Fn(TrainProgress) + Sync` closure is one; reports come at most about a
-/// thousand times per stage.
-pub trait Progress: Sync {
-    /// Called with the latest progress.
-    fn report(&self, progress: TrainProgress);
-}
-
-impl<F: Fn(TrainProgress) + Sync> Progress for F {
-    fn report(&self, progress: TrainProgress) {
-        self(progress)
-    }
-}
-
-/// A [`Progress`] that ignores every report.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NoProgress;
-
-impl Progress for NoProgress {
-    fn report(&self, _: TrainProgress) {}
-}
-
-/// Thread-safe counter that forwards a report each time another 1/1000 of `total` is done.
-struct Counter<'a> {
-    stage: TrainStage,
-    done: AtomicU64,
-    total: u64,
-    step: u64,
-    sink: &'a dyn Progress,
-}
-
-impl<'a> Counter<'a> {
-    fn new(stage: TrainStage, total: u64, sink: &'a dyn Progress) -> Self {
-        sink.report(TrainProgress {
-            stage,
-            done: 0,
-            total,
-        });
-        Self {
-            stage,
-            done: AtomicU64::new(0),
-            total,
-            step: (total / 1000).max(1),
-            sink,
-        }
-    }
-
-    fn add(&self, n: u64) {
-        if n == 0 {
-            return;
-        }
-        let before = self.done.fetch_add(n, Ordering::Relaxed);
-        let after = before + n;
-        if after / self.step != before / self.step || after == self.total {
-            self.sink.report(TrainProgress {
-                stage: self.stage,
-                done: after.min(self.total),
-                total: self.total,
-            });
-        }
-    }
-}
-
 /// A node of the tree while it grows: its descriptor and its children.
 struct Grown {
     descriptor: Descriptor,
@@ -180,7 +97,7 @@ struct Ctx<'a> {
     k: usize,
     depth: u32,
     max_iterations: u32,
-    progress: Counter<'a>,
+    progress: StageCounter<'a>,
 }
 
 /// Subtrees at least this large grow in parallel with their siblings.
@@ -330,7 +247,7 @@ pub(crate) fn train(
         k: params.k as usize,
         depth: params.depth,
         max_iterations: params.max_iterations,
-        progress: Counter::new(TrainStage::Clustering, total as u64, progress),
+        progress: StageCounter::start(progress, None, Stage::Clustering, total as u64),
     };
     let root_children = grow(&mut descs, &mut scratch, 1, mix64(params.seed), &ctx);
     drop((descs, scratch));
@@ -338,7 +255,7 @@ pub(crate) fn train(
     let tree = Tree::new(params.k, params.depth, descriptors, links)
         .map_err(|e| Error::format("<training>", format!("internal error: {e}")))?;
     let weights = if params.weighting.uses_idf() {
-        let counter = Counter::new(TrainStage::Weighting, images.len() as u64, progress);
+        let counter = StageCounter::start(progress, None, Stage::Weighting, images.len() as u64);
         let df = document_frequencies(&tree, images, &|| counter.add(1));
         word_weights(params.weighting, images.len(), &df)
     } else {

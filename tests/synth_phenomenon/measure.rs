@@ -27,8 +27,9 @@ use thermal_vpr::database::{Database, DirectIndex};
 use thermal_vpr::dataset::{Dataset, GroundTruth, SamplingRule, Sequence};
 use thermal_vpr::features::orb::{OrbExtractor, OrbParams};
 use thermal_vpr::preprocess::{Preprocessor, Rescale};
+use thermal_vpr::progress::NoProgress;
 use thermal_vpr::synth::{write_sthereo, TimeOfDay, World, WorldParams};
-use thermal_vpr::vocabulary::{NoProgress, TrainParams, Vocabulary};
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, Extractor, KeyPoint, ThermalFrame};
 
 /// Seed of the world that is queried.

@@ -3,15 +3,14 @@
 //! --out V`: trains a vocabulary on the ORB descriptors of a set of images.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
 use std::time::Instant;
 
 use thermal_vpr::preprocess::Role;
 use thermal_vpr::scoring::ScoringType;
-use thermal_vpr::vocabulary::{TrainParams, TrainProgress, TrainStage, Vocabulary, WeightingType};
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary, WeightingType};
 use thermal_vpr::{Error, Result};
 
-use super::common::{expand_images, extract_all, progress, FeatureArgs};
+use super::common::{build_pipeline, expand_images, Bar, FeatureArgs};
 
 /// `--weighting` values.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -98,7 +97,11 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let files = expand_images(&args.images)?;
     let t0 = Instant::now();
-    let features = extract_all(&files, &args.features, &[], Role::Database)?;
+    let pipeline = build_pipeline(&args.features.spec(), &files)?;
+    let bar = Bar::new();
+    let features = pipeline.features_all(&files[..], Role::Database, &bar);
+    bar.finish();
+    let features = features?;
     let descriptors: Vec<_> = features.into_iter().map(|f| f.descriptors).collect();
     let total: usize = descriptors.iter().map(Vec::len).sum();
     if total == 0 {
@@ -116,17 +119,10 @@ pub fn run(args: &Args) -> Result<()> {
         seed: args.seed,
         ..TrainParams::default()
     };
-    let bar = Mutex::new(progress(total as u64, "clustering"));
-    let report = |p: TrainProgress| {
-        let bar = bar.lock().expect("progress bar lock");
-        if p.stage == TrainStage::Weighting && bar.message() != "weighting" {
-            bar.set_message("weighting");
-        }
-        bar.set_length(p.total);
-        bar.set_position(p.done);
-    };
-    let vocabulary = Vocabulary::train(&descriptors, &params, &report)?;
-    bar.lock().expect("progress bar lock").finish_and_clear();
+    let bar = Bar::new();
+    let vocabulary = Vocabulary::train(&descriptors, &params, &bar);
+    bar.finish();
+    let vocabulary = vocabulary?;
     let t2 = Instant::now();
     vocabulary.save_any(&args.out)?;
     println!(

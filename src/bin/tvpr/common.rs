@@ -1,23 +1,17 @@
-//! Helpers shared by the subcommands: image lists, preprocessor specs, progress bars.
+//! Helpers shared by the subcommands: image lists, the pipeline options, progress bars.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::sync::Mutex;
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use indicatif::{ProgressBar, ProgressStyle};
+use thermal_vpr::frame::is_image_file;
+use thermal_vpr::pipeline::{ExtractorKind, Pipeline, PipelineSpec, SelectionMode};
 use thermal_vpr::preprocess::{
     ExecutionDevice, PreprocessSpec, PreprocessorPair, TranslatorOptions,
 };
+use thermal_vpr::progress::ProgressEvent;
 use thermal_vpr::{Error, Result, ThermalFrame};
-
-/// True for file names thermal-vpr reads as images.
-pub fn is_image(path: &Path) -> bool {
-    matches!(
-        path.extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref(),
-        Some("png" | "tif" | "tiff")
-    )
-}
 
 /// Expands `--images` arguments: a folder gives its image files (sorted, not recursive), a
 /// pattern with `*`, `?` or `[` is a glob, anything else is taken as one file.
@@ -29,7 +23,7 @@ pub fn expand_images(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
             let mut files: Vec<PathBuf> = std::fs::read_dir(arg)
                 .map_err(|e| Error::io(arg, e))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file() && is_image(p))
+                .filter(|p| p.is_file() && is_image_file(p))
                 .collect();
             files.sort();
             if files.is_empty() {
@@ -69,17 +63,7 @@ pub fn build_preprocessor(
     spec.build(reference, translator)
 }
 
-/// True when the spec takes its reference from a set of frames (`shin` without arguments).
-pub fn needs_reference_frames(spec: &str) -> Result<bool> {
-    use thermal_vpr::preprocess::ShinReference;
-    Ok(matches!(
-        spec.parse::<PreprocessSpec>()?,
-        PreprocessSpec::Shin(ShinReference::Database)
-    ))
-}
-
 /// A progress bar on standard error (hidden when it is not a terminal).
-// Not used by any subcommand yet; kept for the dataset-wide subcommands.
 pub fn progress(len: u64, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len);
     bar.set_style(
@@ -91,137 +75,114 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// Which ORB implementation `--extractor` selects.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
-pub enum ExtractorKind {
-    /// thermal-vpr's pure-Rust ORB.
-    Native,
-    /// OpenCV's cv::ORB (needs a build with the `opencv` feature).
-    Opencv,
-}
+/// A [`thermal_vpr::Progress`] drawing one bar, named after each event's stage.
+pub struct Bar(Mutex<ProgressBar>);
 
-/// Which keypoint selection `--mode` selects.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
-pub enum SelectionMode {
-    /// OpenCV's: one FAST threshold (20), the best corners by Harris score.
-    Opencv,
-    /// ORB-SLAM2's: FAST per grid cell with a fallback threshold (20, then 7), quadtree.
-    Orbslam,
-}
+impl Bar {
+    /// A bar (hidden until the first report).
+    pub fn new() -> Self {
+        Self(Mutex::new(progress(0, "")))
+    }
 
-/// The ORB parameters for `--features` and `--mode` (the chosen mode's defaults otherwise).
-pub fn orb_params(features: usize, mode: SelectionMode) -> thermal_vpr::features::orb::OrbParams {
-    use thermal_vpr::features::orb::OrbParams;
-    let base = match mode {
-        SelectionMode::Opencv => OrbParams::opencv_defaults(),
-        SelectionMode::Orbslam => OrbParams::orbslam_defaults(),
-    };
-    base.with_n_features(features)
-}
-
-/// Builds the extractor `--extractor`, `--features` and `--mode` describe.
-pub fn build_extractor(
-    kind: ExtractorKind,
-    features: usize,
-    mode: SelectionMode,
-) -> Result<Box<dyn thermal_vpr::Extractor>> {
-    let params = orb_params(features, mode);
-    match kind {
-        ExtractorKind::Native => Ok(Box::new(thermal_vpr::features::orb::OrbExtractor::new(
-            params,
-        )?)),
-        #[cfg(feature = "opencv")]
-        ExtractorKind::Opencv => Ok(Box::new(thermal_vpr::features::opencv::OpenCvOrb::new(
-            params,
-        )?)),
-        #[cfg(not(feature = "opencv"))]
-        ExtractorKind::Opencv => Err(Error::param(
-            "extractor",
-            "this tvpr was built without the `opencv` feature (cargo build --features opencv)",
-        )),
+    /// Removes the bar from the terminal.
+    pub fn finish(&self) {
+        self.0.lock().expect("progress bar lock").finish_and_clear();
     }
 }
 
-/// The study's extractor for `--extractor`, `--features` and `--mode`, with its description
-/// for the report (shared by `eval` and `select-style`).
-pub fn extractor_choice(
-    kind: ExtractorKind,
-    features: usize,
-    mode: SelectionMode,
-) -> Result<thermal_vpr::eval::ExtractorChoice> {
-    let name = match kind {
-        ExtractorKind::Native => "native ORB",
-        ExtractorKind::Opencv => "OpenCV ORB",
-    };
-    Ok(thermal_vpr::eval::ExtractorChoice {
-        extractor: std::sync::Arc::from(build_extractor(kind, features, mode)?),
-        description: thermal_vpr::eval::describe_orb(name, &orb_params(features, mode)),
-    })
+impl thermal_vpr::Progress for Bar {
+    fn report(&self, e: &ProgressEvent<'_>) {
+        let bar = self.0.lock().expect("progress bar lock");
+        if bar.message() != e.stage.name() {
+            bar.set_message(e.stage.name());
+        }
+        bar.set_length(e.total);
+        bar.set_position(e.done);
+    }
 }
 
-/// The options that decide how an image becomes features, shared by `build-vocab`, `index` and
-/// `query` (and recorded beside a database so that queries use the same ones).
-#[derive(clap::Args, Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+/// `--extractor`: which ORB implementation.
+pub fn extractor_parser() -> impl TypedValueParser<Value = ExtractorKind> {
+    PossibleValuesParser::new(["native", "opencv"])
+        .map(|s| s.parse().expect("one of the possible values"))
+}
+
+/// `--mode`: which keypoint selection.
+pub fn mode_parser() -> impl TypedValueParser<Value = SelectionMode> {
+    PossibleValuesParser::new(["orbslam", "opencv"])
+        .map(|s| s.parse().expect("one of the possible values"))
+}
+
+/// The options that decide how an image becomes features ([`PipelineSpec`]), shared by
+/// `extract`, `build-vocab` and `index` (a database's manifest records them, so that `query`
+/// describes queries the same way).
+#[derive(clap::Args, Clone, Debug)]
 pub struct FeatureArgs {
     /// minmax | percentile:LO,HI | fixed:LO,HI | shin | shin:mean=M,std=S | shin:ref=FILE | clahe[:CLIP[,TXxTY]] | histeq | translator:MODEL[...]
     #[arg(long, short, default_value = "minmax")]
     pub preprocess: String,
-    /// Which ORB implementation.
-    #[arg(long, value_enum, default_value_t = ExtractorKind::Native)]
+    /// Which ORB implementation: native (pure Rust) or opencv (needs a build with the `opencv` feature).
+    #[arg(long, default_value = "native", value_parser = extractor_parser())]
     pub extractor: ExtractorKind,
     /// Number of features per image.
     #[arg(long, default_value_t = 1000)]
     pub features: usize,
-    /// Keypoint selection (ORB-SLAM's suits low-contrast thermal frames).
-    #[arg(long, value_enum, default_value_t = SelectionMode::Orbslam)]
+    /// Keypoint selection: orbslam (grid cells with a fallback FAST threshold, quadtree; suits
+    /// low-contrast thermal frames) or opencv (one FAST threshold, best by Harris score).
+    #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
     pub mode: SelectionMode,
 }
 
-/// Loads, preprocesses and extracts every image in parallel, in order, with a progress bar.
-/// `shin` without a reference uses the pooled statistics of `reference` frames (or of the
-/// images themselves when `reference` is empty). `role` says which side of the preprocessor
-/// the images are on: an asymmetric translator translates queries only, so the database
-/// (`tvpr index`) and its vocabulary (`tvpr build-vocab`) get min–max AGC.
-pub fn extract_all(
-    files: &[PathBuf],
-    args: &FeatureArgs,
-    reference: &[PathBuf],
-    role: thermal_vpr::preprocess::Role,
-) -> Result<Vec<thermal_vpr::Features>> {
+impl FeatureArgs {
+    /// The pipeline spec these options give.
+    pub fn spec(&self) -> PipelineSpec {
+        PipelineSpec {
+            preprocess: self.preprocess.clone(),
+            extractor: self.extractor,
+            features: self.features,
+            selection: self.mode,
+        }
+    }
+}
+
+/// The pipeline (without vocabulary) of `spec`; `shin` without a reference uses the pooled
+/// statistics of the frames of `reference` (decoded here in parallel).
+pub fn build_pipeline(spec: &PipelineSpec, reference: &[PathBuf]) -> Result<Pipeline> {
     use rayon::prelude::*;
-    use thermal_vpr::preprocess::TranslatorOptions;
-    let reference_frames: Vec<ThermalFrame> = if needs_reference_frames(&args.preprocess)? {
-        let from = if reference.is_empty() {
-            files
-        } else {
-            reference
-        };
-        from.par_iter()
+    spec.validate()?;
+    let frames: Vec<ThermalFrame> = if spec.needs_reference_frames()? {
+        reference
+            .par_iter()
             .map(ThermalFrame::load)
             .collect::<Result<_>>()?
     } else {
         Vec::new()
     };
-    let refs: Vec<&ThermalFrame> = reference_frames.iter().collect();
-    let pre =
-        build_preprocessor(&args.preprocess, &refs, &TranslatorOptions::default())?.for_role(role);
-    let extractor = build_extractor(args.extractor, args.features, args.mode)?;
-    let bar = progress(files.len() as u64, "extracting");
-    let out = files
-        .par_iter()
-        .map(|path| {
-            let frame = ThermalFrame::load(path)?;
-            let features = extractor.extract(&pre.apply(&frame)?)?;
-            bar.inc(1);
-            Ok(features)
-        })
-        .collect::<Result<Vec<_>>>();
-    bar.finish_and_clear();
-    out
+    let refs: Vec<&ThermalFrame> = frames.iter().collect();
+    spec.build(&refs, &TranslatorOptions::default())
+}
+
+/// The study's extractor for `--extractor`, `--features` and `--mode`, with its description
+/// for the report (shared by `eval` and `select-style`).
+pub fn extractor_choice(
+    extractor: ExtractorKind,
+    features: usize,
+    selection: SelectionMode,
+) -> Result<thermal_vpr::eval::ExtractorChoice> {
+    let spec = PipelineSpec {
+        extractor,
+        features,
+        selection,
+        ..PipelineSpec::default()
+    };
+    let name = match extractor {
+        ExtractorKind::Native => "native ORB",
+        ExtractorKind::Opencv => "OpenCV ORB",
+    };
+    Ok(thermal_vpr::eval::ExtractorChoice {
+        extractor: spec.build_extractor()?,
+        description: thermal_vpr::eval::describe_orb(name, &spec.orb_params()),
+    })
 }
 
 /// Parses a `--device` value (see [`ExecutionDevice`]).

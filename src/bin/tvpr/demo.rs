@@ -8,9 +8,10 @@
 use std::path::PathBuf;
 
 use super::common::parse_device;
-use thermal_vpr::eval::{write_outputs, Demo, DemoConfig, DemoProgress, StudyEvent, StudyProgress};
+use thermal_vpr::eval::{write_outputs, Demo, DemoConfig, DemoProgress};
 use thermal_vpr::preprocess::ExecutionDevice;
-use thermal_vpr::synth::Progress;
+use thermal_vpr::progress::{Progress, ProgressEvent};
+use thermal_vpr::synth::Progress as WorldProgress;
 use thermal_vpr::Result;
 
 use super::eval::Bars;
@@ -62,28 +63,28 @@ enum DemoWorld {
 
 struct DemoBars(Bars);
 
-impl StudyProgress for DemoBars {
-    fn report(&self, e: &StudyEvent<'_>) {
+impl Progress for DemoBars {
+    fn report(&self, e: &ProgressEvent<'_>) {
         self.0.report(e);
     }
 }
 
 impl DemoProgress for DemoBars {
-    fn world(&self, prefix: &str, p: Progress) {
+    fn world(&self, prefix: &str, p: WorldProgress) {
         match p {
-            Progress::Stage(s) => self.0.show(
+            WorldProgress::Stage(s) => self.0.show(
                 (Some(format!("{prefix}: {s}")), "world"),
                 format!("{prefix} world: {s}"),
                 0,
                 0,
             ),
-            Progress::Sequence { name, frames } => self.0.show(
+            WorldProgress::Sequence { name, frames } => self.0.show(
                 (Some(name.clone()), "render"),
                 format!("{name}: render"),
                 frames as u64,
                 0,
             ),
-            Progress::Frame => self.0.inc(),
+            WorldProgress::Frame => self.0.inc(),
         }
     }
 }

@@ -10,19 +10,17 @@ use super::common::parse_device;
 use indicatif::{ProgressBar, ProgressStyle};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::{
-    render_table, split_row_list, write_outputs, Study, StudyEvent, StudyProgress, StudyResult,
-    StudyRow, TrainingSet, VocabularySource,
+    render_table, split_row_list, write_outputs, Study, StudyResult, StudyRow, TrainingSet,
+    VocabularySource,
 };
 use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::preprocess::TranslatorOptions;
+use thermal_vpr::progress::{Progress, ProgressEvent};
 use thermal_vpr::vocabulary::TrainParams;
 use thermal_vpr::{Error, Result};
 
-use super::common::{extractor_choice, ExtractorKind, SelectionMode};
-
-/// The training sequences when neither `--vocab` nor `--train-seq` is given (those of them the
-/// training dataset has): the paper trains on KAIST.
-const DEFAULT_TRAIN_SEQ: [&str; 3] = ["kaist_morning", "kaist_afternoon", "kaist_evening"];
+use super::common::{extractor_choice, extractor_parser, mode_parser};
+use thermal_vpr::pipeline::{ExtractorKind, SelectionMode};
 
 /// Arguments of `tvpr eval`.
 #[derive(clap::Args, Debug)]
@@ -83,13 +81,13 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// ORB implementation.
-    #[arg(long, value_enum, default_value = "native")]
+    #[arg(long, default_value = "native", value_parser = extractor_parser())]
     extractor: ExtractorKind,
     /// Features per frame.
     #[arg(long, default_value_t = 1000)]
     features: usize,
     /// Keypoint selection (orbslam: FAST per cell with fallback, the one thermal frames need).
-    #[arg(long, value_enum, default_value = "orbslam")]
+    #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
     mode: SelectionMode,
     /// Worker threads [default: all cores].
     #[arg(long)]
@@ -208,10 +206,10 @@ impl Bars {
     }
 }
 
-impl StudyProgress for Bars {
-    fn report(&self, e: &StudyEvent<'_>) {
-        let key = (e.row.map(str::to_string), e.stage.name());
-        let message = match e.row {
+impl Progress for Bars {
+    fn report(&self, e: &ProgressEvent<'_>) {
+        let key = (e.task.map(str::to_string), e.stage.name());
+        let message = match e.task {
             Some(r) => format!("{r}: {}", e.stage.name()),
             None => e.stage.name().to_string(),
         };
@@ -256,7 +254,7 @@ pub fn run(args: &Args) -> Result<()> {
     // Without --vocab or --train-seq: the paper's training set, KAIST at every time of day,
     // when the training dataset has it.
     let train_seq: Vec<String> = if args.train_seq.is_empty() && args.vocab.is_none() {
-        DEFAULT_TRAIN_SEQ
+        thermal_vpr::eval::paper::PAPER_TRAINING_SEQUENCES
             .iter()
             .filter(|n| train_data.resolve(n).is_ok())
             .map(|n| n.to_string())

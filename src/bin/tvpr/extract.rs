@@ -2,14 +2,11 @@
 //! [--mode opencv|orbslam] [--json]`: per image, the number of ORB features and the time taken.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use thermal_vpr::preprocess::{Role, TranslatorOptions};
+use thermal_vpr::preprocess::Role;
 use thermal_vpr::{Result, ThermalFrame};
 
-use super::common::{
-    build_extractor, build_preprocessor, needs_reference_frames, ExtractorKind, SelectionMode,
-};
+use super::common::{build_pipeline, FeatureArgs};
 
 /// Arguments of `tvpr extract`.
 #[derive(clap::Args)]
@@ -17,19 +14,8 @@ pub struct Args {
     /// Raw thermal frames (PNG or TIFF), folders of them, or glob patterns.
     #[arg(required = true)]
     images: Vec<PathBuf>,
-    /// minmax | percentile:LO,HI | fixed:LO,HI | shin:mean=M,std=S | shin:ref=FILE | clahe[:CLIP[,TXxTY]] | histeq
-    #[arg(long, short, default_value = "minmax")]
-    preprocess: String,
-    /// Which ORB implementation.
-    #[arg(long, value_enum, default_value_t = ExtractorKind::Native)]
-    extractor: ExtractorKind,
-    /// Number of features requested.
-    #[arg(long, default_value_t = 1000)]
-    features: usize,
-    /// Keypoint selection: OpenCV's (one FAST threshold, best by Harris score) or ORB-SLAM's
-    /// (grid cells with a fallback threshold, quadtree; the one low-contrast thermal frames need).
-    #[arg(long, value_enum, default_value_t = SelectionMode::Orbslam)]
-    mode: SelectionMode,
+    #[command(flatten)]
+    pipeline: FeatureArgs,
     /// Print one JSON object per image (with keypoints) instead of a line of text.
     #[arg(long)]
     json: bool,
@@ -49,31 +35,19 @@ struct Report<'a> {
 
 pub fn run(args: &Args) -> Result<()> {
     let files = super::common::expand_images(&args.images)?;
-    let extractor = build_extractor(args.extractor, args.features, args.mode)?;
     // `shin` without an explicit reference matches every frame to the pooled statistics of
     // all the frames given.
-    let reference: Vec<ThermalFrame> = if needs_reference_frames(&args.preprocess)? {
-        files
-            .iter()
-            .map(ThermalFrame::load)
-            .collect::<Result<_>>()?
-    } else {
-        Vec::new()
-    };
-    let pre = build_preprocessor(
-        &args.preprocess,
-        &reference.iter().collect::<Vec<_>>(),
-        &TranslatorOptions::default(),
-    )?
-    .for_role(Role::Query);
+    let pipeline = build_pipeline(&args.pipeline.spec(), &files)?;
+    let pre = pipeline.preprocessors().for_role(Role::Query);
+    let extractor = pipeline.extractor();
     for path in &files {
         let frame = ThermalFrame::load(path)?;
-        let t0 = Instant::now();
-        let image = pre.apply(&frame)?;
-        let t1 = Instant::now();
-        let features = extractor.extract(&image)?;
-        let t2 = Instant::now();
-        let (pre_ms, ext_ms) = ((t1 - t0).as_secs_f64() * 1e3, (t2 - t1).as_secs_f64() * 1e3);
+        let d = pipeline.describe(&frame, Role::Query, false)?;
+        let features = d.features;
+        let (pre_ms, ext_ms) = (
+            d.times.preprocess.as_secs_f64() * 1e3,
+            d.times.extract.as_secs_f64() * 1e3,
+        );
         if args.json {
             let report = Report {
                 path,

@@ -1,16 +1,17 @@
 //! `tvpr index --vocab V --images ... --out DB`: builds a keyframe database.
 //!
-//! Besides the database file it writes `<DB>.json`: the vocabulary fingerprint, the feature
-//! options used (so that `tvpr query` extracts queries the same way) and each entry's image.
+//! The database file's manifest records the pipeline options used (so that `tvpr query`
+//! describes queries the same way) and labels each entry with its image; both are written in
+//! the database's one atomic write.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::sync::Arc;
 
-use thermal_vpr::database::{Database, DirectIndex};
-use thermal_vpr::preprocess::Role;
+use thermal_vpr::database::DirectIndex;
 use thermal_vpr::vocabulary::Vocabulary;
-use thermal_vpr::{Error, Result};
+use thermal_vpr::Result;
 
-use super::common::{expand_images, extract_all, FeatureArgs};
+use super::common::{build_pipeline, expand_images, Bar, FeatureArgs};
 
 /// Arguments of `tvpr index`.
 #[derive(clap::Args)]
@@ -31,56 +32,26 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// The sidecar written beside a database.
-#[derive(serde::Serialize, serde::Deserialize)]
-pub struct Sidecar {
-    /// Hex fingerprint of the vocabulary the database was built with.
-    pub vocabulary_fingerprint: String,
-    /// How images were turned into features.
-    pub features: FeatureArgs,
-    /// Entry id → image.
-    pub entries: Vec<(u32, PathBuf)>,
-}
-
-/// `<db>.json`.
-pub fn sidecar_path(db: &Path) -> PathBuf {
-    let mut name = db.as_os_str().to_owned();
-    name.push(".json");
-    PathBuf::from(name)
-}
-
 pub fn run(args: &Args) -> Result<()> {
-    let vocabulary = Vocabulary::load_any(&args.vocab)?;
+    let spec = args.features.spec();
+    spec.validate()?;
+    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
     let files = expand_images(&args.images)?;
-    let features = extract_all(&files, &args.features, &[], Role::Database)?;
     let direct = match args.direct_index_levels {
         Some(l) => DirectIndex::Levels(l),
         None => DirectIndex::None,
     };
-    let words = u32::try_from(vocabulary.word_count())
-        .map_err(|_| Error::param("vocab", "more than 2^32 words"))?;
-    let mut db = Database::new(vocabulary.scoring(), words, direct)?;
-    let mut entries = Vec::with_capacity(files.len());
-    for (path, f) in files.iter().zip(&features) {
-        let id = match args.direct_index_levels {
-            Some(l) => {
-                let (bow, fv) = vocabulary.transform_with_direct_index(&f.descriptors, l);
-                db.add(bow, Some(fv))?
-            }
-            None => db.add(vocabulary.transform(&f.descriptors), None)?,
-        };
-        entries.push((id, path.clone()));
+    let pipeline = build_pipeline(&spec, &files)?
+        .with_vocabulary(vocabulary.clone())
+        .with_direct_index(direct);
+    let bar = Bar::new();
+    let indexed = pipeline.index(&files[..], &bar);
+    bar.finish();
+    let mut db = indexed?;
+    for (id, path) in (0u32..).zip(&files) {
+        db.set_label(id, path.to_string_lossy())?;
     }
-    let fingerprint = vocabulary.fingerprint();
-    db.save(&args.out, fingerprint)?;
-    let sidecar = Sidecar {
-        vocabulary_fingerprint: format!("{fingerprint:016x}"),
-        features: args.features.clone(),
-        entries,
-    };
-    let json = serde_json::to_vec_pretty(&sidecar)
-        .map_err(|e| Error::format(sidecar_path(&args.out).display().to_string(), e.to_string()))?;
-    thermal_vpr::atomic::write_bytes_atomic(&sidecar_path(&args.out), &json)?;
+    db.save(&args.out, vocabulary.fingerprint())?;
     println!(
         "{}: {} entries ({} words in the vocabulary)",
         args.out.display(),

@@ -1,15 +1,16 @@
 //! `tvpr query --vocab V --db DB <image> [--top 5] [--json]`: the best-matching entries of a
-//! database for one image, extracted with the options recorded when the database was built.
+//! database for one image, described with the pipeline options the database's manifest
+//! records.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use thermal_vpr::database::Database;
 use thermal_vpr::preprocess::Role;
 use thermal_vpr::vocabulary::Vocabulary;
-use thermal_vpr::{Error, Result};
+use thermal_vpr::{Error, Result, ThermalFrame};
 
-use super::common::extract_all;
-use super::index::{sidecar_path, Sidecar};
+use super::common::build_pipeline;
 
 /// Arguments of `tvpr query`.
 #[derive(clap::Args)]
@@ -35,31 +36,25 @@ struct Hit<'a> {
     rank: usize,
     entry: u32,
     score: f64,
-    image: Option<&'a std::path::Path>,
+    image: Option<&'a str>,
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let vocabulary = Vocabulary::load_any(&args.vocab)?;
+    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
     let db = Database::load(&args.db, Some(vocabulary.fingerprint()))?;
-    let side_path = sidecar_path(&args.db);
-    let bytes = std::fs::read(&side_path).map_err(|e| Error::io(&side_path, e))?;
-    let sidecar: Sidecar = serde_json::from_slice(&bytes)
-        .map_err(|e| Error::format(side_path.display().to_string(), e.to_string()))?;
-    let features = extract_all(
-        std::slice::from_ref(&args.image),
-        &sidecar.features,
-        &[],
-        Role::Query,
-    )?;
-    let bow = vocabulary.transform(&features[0].descriptors);
+    let spec = db.pipeline().cloned().ok_or_else(|| {
+        Error::format(
+            args.db.display().to_string(),
+            "the database's manifest records no pipeline (it was not built by `tvpr index`), \
+             so queries cannot be described the way its entries were",
+        )
+    })?;
+    let pipeline =
+        build_pipeline(&spec, std::slice::from_ref(&args.image))?.with_vocabulary(vocabulary);
+    let frame = ThermalFrame::load(&args.image)?;
+    let d = pipeline.describe(&frame, Role::Query, false)?;
+    let bow = d.bow.expect("the pipeline has a vocabulary");
     let results = db.query(&bow, args.top, None)?;
-    let image_of = |id: u32| {
-        sidecar
-            .entries
-            .iter()
-            .find(|(e, _)| *e == id)
-            .map(|(_, p)| p.as_path())
-    };
     let hits: Vec<Hit> = results
         .iter()
         .enumerate()
@@ -67,7 +62,7 @@ pub fn run(args: &Args) -> Result<()> {
             rank: i + 1,
             entry: r.entry,
             score: r.score,
-            image: image_of(r.entry),
+            image: db.label(r.entry),
         })
         .collect();
     if args.json {
@@ -79,7 +74,7 @@ pub fn run(args: &Args) -> Result<()> {
         println!(
             "{}: {} features, {} words",
             args.image.display(),
-            features[0].len(),
+            d.features.len(),
             bow.len()
         );
         for h in &hits {
@@ -88,7 +83,7 @@ pub fn run(args: &Args) -> Result<()> {
                 h.rank,
                 h.score,
                 h.entry,
-                h.image.map(|p| p.display().to_string()).unwrap_or_default()
+                h.image.unwrap_or_default()
             );
         }
     }

@@ -11,8 +11,9 @@ use thermal_vpr::preprocess::ExecutionDevice;
 use thermal_vpr::preprocess::{TranslatorMode, TranslatorOptions};
 use thermal_vpr::Result;
 
-use super::common::{extractor_choice, ExtractorKind, SelectionMode};
+use super::common::{extractor_choice, mode_parser};
 use super::eval::Bars;
+use thermal_vpr::pipeline::{ExtractorKind, SelectionMode};
 
 /// What a code is scored by.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -73,7 +74,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1000)]
     features: usize,
     /// Keypoint selection.
-    #[arg(long, value_enum, default_value = "orbslam")]
+    #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
     orb_mode: SelectionMode,
     /// The styles file to write [default: the one beside the model, else
     /// `<model stem>.styles.json`].

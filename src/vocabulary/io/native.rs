@@ -289,12 +289,14 @@ impl Vocabulary {
         let h = parse_header(&bytes[..HEADER_LEN], bytes.len() as u64, src)?;
         let body = bytes.len() - CHECKSUM_LEN;
         let stored = u64::from_le_bytes(bytes[body..].try_into().expect("8 bytes"));
-        if XxHash3_64::oneshot(&bytes[..body]) != stored {
-            return Err(Error::format_at(
-                src,
-                format!("byte {body}"),
-                "checksum mismatch (corrupt file)",
-            ));
+        let computed = XxHash3_64::oneshot(&bytes[..body]);
+        if computed != stored {
+            return Err(Error::Checksum {
+                source_name: src.to_string(),
+                at: body as u64,
+                stored,
+                computed,
+            });
         }
         let d_end = HEADER_LEN + 32 * h.nodes;
         let l_end = d_end + 8 * h.nodes;
@@ -349,12 +351,14 @@ impl Vocabulary {
         hasher.write(bytemuck::cast_slice(&descriptors));
         hasher.write(bytemuck::cast_slice(&links));
         hasher.write(bytemuck::cast_slice(&weights));
-        if hasher.finish() != u64::from_le_bytes(stored) {
-            return Err(Error::format_at(
-                &src,
-                format!("byte {}", len - CHECKSUM_LEN as u64),
-                "checksum mismatch (corrupt file)",
-            ));
+        let (computed, stored) = (hasher.finish(), u64::from_le_bytes(stored));
+        if computed != stored {
+            return Err(Error::Checksum {
+                source_name: src.to_string(),
+                at: len - CHECKSUM_LEN as u64,
+                stored,
+                computed,
+            });
         }
         links_weights_from_le(&mut links, &mut weights);
         build(h, descriptors.into(), links.into(), weights.into(), &src)
@@ -394,12 +398,14 @@ impl Vocabulary {
         let h = parse_header(&map[..HEADER_LEN], map.len() as u64, &src)?;
         let body = map.len() - CHECKSUM_LEN;
         let stored = u64::from_le_bytes(map[body..].try_into().expect("8 bytes"));
-        if XxHash3_64::oneshot(&map[..body]) != stored {
-            return Err(Error::format_at(
-                &src,
-                format!("byte {body}"),
-                "checksum mismatch (corrupt file)",
-            ));
+        let computed = XxHash3_64::oneshot(&map[..body]);
+        if computed != stored {
+            return Err(Error::Checksum {
+                source_name: src.to_string(),
+                at: body as u64,
+                stored,
+                computed,
+            });
         }
         let d_end = HEADER_LEN + 32 * h.nodes;
         let l_end = d_end + 8 * h.nodes;
