@@ -6,7 +6,17 @@
 //! word weights sorted by word id; a [`FeatureVector`] is the direct index, mapping a node of
 //! the tree at a chosen level to the indices of the features that pass through it.
 
-use crate::scoring::Normalisation;
+/// The normalisation DBoW2 applies to a vector before it is scored (what
+/// `scoring::ScoringType::normalisation` picks; also reachable as `scoring::Normalisation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Normalisation {
+    /// No normalisation (Dot).
+    None,
+    /// Divide by Σ|vᵢ|.
+    L1,
+    /// Divide by √Σvᵢ².
+    L2,
+}
 
 /// Identifier of a word (a leaf of the vocabulary tree), 0-based in DBoW2's order.
 pub type WordId = u32;

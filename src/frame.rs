@@ -225,7 +225,7 @@ impl ThermalFrame {
 
     /// The smallest and largest count.
     pub fn min_max(&self) -> (u16, u16) {
-        crate::preprocess::stats::min_max(&self.data)
+        crate::stats::min_max(&self.data)
     }
 }
 

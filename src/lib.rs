@@ -23,6 +23,7 @@ pub mod features;
 pub mod frame;
 pub mod loop_closure;
 mod prefetch;
+mod stats;
 pub mod preprocess;
 pub mod scoring;
 pub mod synth;

@@ -32,21 +32,12 @@ use std::cmp::Ordering;
 use serde::{Deserialize, Serialize};
 
 use crate::bow::BowVector;
+// Defined beside `BowVector::normalise` so that `bow` does not depend on `scoring`.
+pub use crate::bow::Normalisation;
 
 /// ln ε with ε = `f64::EPSILON` = 2⁻⁵², the stand-in value KL uses for words missing from the
 /// second vector (DBoW2's `GeneralScoring::LOG_EPS = log(DBL_EPSILON)`).
 pub const LOG_EPS: f64 = -36.04365338911715;
-
-/// The normalisation DBoW2 applies to a vector before it is scored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Normalisation {
-    /// No normalisation (Dot).
-    None,
-    /// Divide by Σ|vᵢ|.
-    L1,
-    /// Divide by √Σvᵢ².
-    L2,
-}
 
 /// The scoring used to compare two bag-of-words vectors; the numeric codes are DBoW2's
 /// `ScoringType` (as written in `ORBvoc.txt`).

@@ -7,10 +7,10 @@
 //! the largest to 255. Equalising the raw 14-bit counts, rather than an 8-bit stretch of them,
 //! loses nothing to quantisation first. A flat frame maps to all zeros.
 
-use super::stats::Histogram;
 use super::Preprocessor;
 use crate::error::Result;
 use crate::frame::{GrayImage, ThermalFrame};
+use crate::stats::Histogram;
 
 /// Histogram equalisation of the raw counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -15,7 +15,6 @@ mod rescale;
 mod role;
 mod shin;
 mod spec;
-pub mod stats;
 pub mod translator;
 
 pub use clahe::Clahe;

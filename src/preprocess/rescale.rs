@@ -15,10 +15,10 @@
 //!
 //! A flat frame (`hi == lo`) maps to all zeros, as OpenCV's `normalize` does.
 
-use super::stats::{min_max, Histogram};
 use super::Preprocessor;
 use crate::error::{Error, Result};
 use crate::frame::{GrayImage, ThermalFrame};
+use crate::stats::{min_max, Histogram};
 
 /// A linear rescale of counts to 8 bits (see the module docs for the formula).
 #[derive(Clone, Copy, Debug, PartialEq)]

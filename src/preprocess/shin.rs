@@ -31,10 +31,10 @@
 use std::sync::Arc;
 
 use super::rescale::affine_to_u8;
-use super::stats::{mean_std, Histogram};
 use super::Preprocessor;
 use crate::error::{Error, Result};
 use crate::frame::{GrayImage, ThermalFrame};
+use crate::stats::{mean_std, Histogram};
 
 /// Mean and standard deviation of a reference appearance, in counts.
 #[derive(Clone, Copy, Debug, PartialEq)]

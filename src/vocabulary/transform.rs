@@ -19,9 +19,9 @@
 //! (level 0 when `levels_up ≥ L`, i.e. the root), as DBoW2. DBoW2 leaves the node id
 //! uninitialised when the path reaches a leaf above that level; here the leaf is used.
 
+use crate::bow::Normalisation;
 use crate::bow::{BowVector, FeatureVector, NodeId, WordId, WordValue};
 use crate::features::Descriptor;
-use crate::scoring::Normalisation;
 
 use super::Vocabulary;
 

@@ -1,8 +1,9 @@
-//! Statistics over raw counts shared by the preprocessors: extrema, the full 16-bit
-//! histogram, nearest-rank percentiles, mean and standard deviation.
+//! Statistics over raw 16-bit counts shared by [`ThermalFrame`](crate::frame::ThermalFrame)
+//! and the preprocessors: extrema, the full 16-bit histogram, nearest-rank percentiles, mean
+//! and standard deviation. Depends on nothing else in the crate.
 
 /// The smallest and largest value; `(0, 0)` for an empty slice.
-pub fn min_max(data: &[u16]) -> (u16, u16) {
+pub(crate) fn min_max(data: &[u16]) -> (u16, u16) {
     if data.is_empty() {
         return (0, 0);
     }
@@ -28,19 +29,19 @@ pub fn min_max(data: &[u16]) -> (u16, u16) {
 
 /// A histogram of 16-bit counts over the value range `[offset, offset + bins.len())`.
 #[derive(Clone, Debug)]
-pub struct Histogram {
+pub(crate) struct Histogram {
     /// The smallest value present (the value of bin 0).
-    pub offset: u16,
+    pub(crate) offset: u16,
     /// `bins[i]` = number of samples equal to `offset + i`.
-    pub bins: Vec<u32>,
+    pub(crate) bins: Vec<u32>,
     /// Number of samples.
-    pub total: u64,
+    pub(crate) total: u64,
 }
 
 impl Histogram {
     /// The histogram of `data`, spanning exactly its min..=max (one bin for a flat input,
     /// none for an empty one).
-    pub fn of(data: &[u16]) -> Self {
+    pub(crate) fn of(data: &[u16]) -> Self {
         if data.is_empty() {
             return Self {
                 offset: 0,
@@ -63,7 +64,7 @@ impl Histogram {
     /// The nearest-rank percentile: the smallest value `v` such that at least `p` % of the
     /// samples are ≤ `v` (`p` is clamped to [0, 100]; p = 0 gives the minimum). `None` for
     /// an empty histogram.
-    pub fn percentile(&self, p: f64) -> Option<u16> {
+    pub(crate) fn percentile(&self, p: f64) -> Option<u16> {
         if self.total == 0 {
             return None;
         }
@@ -82,7 +83,7 @@ impl Histogram {
 
 /// Mean and population standard deviation (σ with divisor n) of the counts; `(0, 0)` when
 /// empty. Accumulated in f64, exact for any 16-bit frame size that fits in memory.
-pub fn mean_std(data: &[u16]) -> (f64, f64) {
+pub(crate) fn mean_std(data: &[u16]) -> (f64, f64) {
     if data.is_empty() {
         return (0.0, 0.0);
     }
