@@ -12,7 +12,7 @@
 //! into `--out`. Worlds and vocabularies are cached in `--cache`. `--reduced` runs the same
 //! grid on tiny worlds (a check of the machinery, not a result).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -60,6 +60,11 @@ impl DemoProgress for Log {
     }
 }
 
+/// Writes `bytes` to `path`.
+fn write(path: &Path, bytes: &[u8]) -> thermal_vpr::Result<()> {
+    std::fs::write(path, bytes).map_err(|e| thermal_vpr::Error::io(path, e))
+}
+
 fn main() -> thermal_vpr::Result<()> {
     let mut out = PathBuf::from("data/condition-grid");
     let mut cache = PathBuf::from(".cache/grid");
@@ -91,16 +96,16 @@ fn main() -> thermal_vpr::Result<()> {
     print!("{md}");
     let json = serde_json::to_string_pretty(&grid)
         .map_err(|e| thermal_vpr::Error::format("grid.json", e.to_string()))?;
-    thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.md"), md.as_bytes())?;
-    thermal_vpr::atomic::write_bytes_atomic(&out.join("grid.json"), json.as_bytes())?;
+    write(&out.join("grid.md"), md.as_bytes())?;
+    write(&out.join("grid.json"), json.as_bytes())?;
     thermal_vpr::eval::heat_map::write_heat_map(&grid, &out.join("heatmap.png"))?;
     let cell = run_sthereo_cell(&config, &log)?;
     let md = render_sthereo_markdown(&cell);
     print!("\n{md}");
     let json = serde_json::to_string_pretty(&cell)
         .map_err(|e| thermal_vpr::Error::format("sthereo-cell.json", e.to_string()))?;
-    thermal_vpr::atomic::write_bytes_atomic(&out.join("sthereo-cell.md"), md.as_bytes())?;
-    thermal_vpr::atomic::write_bytes_atomic(&out.join("sthereo-cell.json"), json.as_bytes())?;
+    write(&out.join("sthereo-cell.md"), md.as_bytes())?;
+    write(&out.join("sthereo-cell.json"), json.as_bytes())?;
     eprintln!(
         "grid and STheReO cell: {} cells in {:.0} s; {} frames rendered; wrote {}",
         grid.cells.len(),

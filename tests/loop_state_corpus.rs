@@ -614,7 +614,7 @@ fn regenerate_loop_state_corpus() {
         }
     }
     for (name, bytes, _) in recipes {
-        thermal_vpr::atomic::write_bytes_atomic(&dir.join(name), &bytes).unwrap();
+        std::fs::write(dir.join(name), &bytes).unwrap();
     }
 }
 

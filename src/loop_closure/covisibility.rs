@@ -28,10 +28,13 @@
 //!    geometric check, in order, until one passes; a verified loop becomes "the last loop".
 //!
 //! Without covisibility from the caller, the graph is derived from feature tracks with
-//! ORB-SLAM's rule of 15 shared points (`min_covisibility_weight`; see
-//! [`tracks`](super::tracks)): consecutive keyframes of a drive see the same scene, and what
-//! ORB-SLAM's covisibility graph excludes from loop candidates is exactly the keyframes that
-//! still see it.
+//! ORB-SLAM's rule of 15 shared points (`min_covisibility_weight`): consecutive keyframes of a
+//! drive see the same scene, and what ORB-SLAM's covisibility graph excludes from loop
+//! candidates is exactly the keyframes that still see it. A *track* stands for a map point:
+//! every feature of a new keyframe that the guided matching pairs with a feature of one of the
+//! `track_keyframes` previous keyframes (nearest first, first pairing wins, one feature per
+//! track) continues that feature's track, the others start new tracks; the weight between two
+//! keyframes is the number of tracks they share.
 
 use serde::{Deserialize, Serialize};
 

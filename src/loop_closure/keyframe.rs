@@ -25,7 +25,7 @@ pub struct KeyframeInput {
     /// The keyframes that see the same map points, best first (ORB-SLAM's covisibility
     /// graph, `GetVectorCovisibleKeyFrames`), all already inserted and present. `None`: the
     /// covisibility strategy derives the edges from feature tracks (see
-    /// [`tracks`](super::tracks)). `Some`: no feature tracking is done for this keyframe
+    /// [`covisibility`](super::covisibility)). `Some`: no feature tracking is done for this keyframe
     /// (its features start new tracks), which saves the guided matching against the
     /// previous keyframes. The islands strategy ignores it.
     pub covisible: Option<Vec<KeyframeId>>,

@@ -9,12 +9,12 @@
 //!   window ([`islands`]);
 //! - [`Strategy::Covisibility`]: ORB-SLAM's minimum covisible score, covisibility
 //!   accumulation and group consistency ([`covisibility`]), with the caller's covisibility
-//!   graph or one derived from feature tracks ([`tracks`]).
+//!   graph or one derived from feature tracks.
 //!
 //! A proposed loop is verified geometrically: FeatureVector-guided matching with a ratio
 //! test and an orientation check ([`matching`], ORB-SLAM's `SearchByBoW`), then RANSAC on
-//! the fundamental matrix and on the homography with ORB-SLAM's model choice ([`ransac`],
-//! [`geometry`]). Every default is the source's and says so.
+//! the fundamental matrix and on the homography with ORB-SLAM's model choice
+//! ([`RansacParams`], [`GeometricModel`]). Every default is the source's and says so.
 //!
 //! Keyframes can be removed (map culling: [`LoopDetector::remove_keyframe`]; a removed
 //! keyframe is never a candidate again) and the whole state saved and loaded
@@ -30,15 +30,15 @@
 //! unchanged.
 
 pub mod covisibility;
-pub mod geometry;
+mod geometry;
 pub mod islands;
 mod keyframe;
-pub mod linalg;
+mod linalg;
 pub mod matching;
 mod params;
-pub mod ransac;
+mod ransac;
 pub mod state;
-pub mod tracks;
+mod tracks;
 
 #[cfg(test)]
 mod tests;
@@ -48,6 +48,7 @@ use std::sync::Arc;
 pub use covisibility::CovisibilityParams;
 pub use islands::IslandParams;
 pub use keyframe::{KeyframeId, KeyframeInput};
+pub use linalg::Mat3;
 pub use matching::MatchingParams;
 pub use params::{LoopDetectorParams, Strategy, VerificationParams};
 pub use ransac::{GeometricModel, RansacParams};

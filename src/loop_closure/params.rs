@@ -16,7 +16,7 @@ pub enum Strategy {
     Islands(IslandParams),
     /// ORB-SLAM's minimum covisible score, group accumulation and covisibility consistency
     /// (see [`covisibility`](super::covisibility)). Uses the caller's covisibility graph, or
-    /// derives it from feature tracks (see [`tracks`](super::tracks)).
+    /// derives it from feature tracks.
     Covisibility(CovisibilityParams),
 }
 
@@ -35,7 +35,7 @@ pub struct VerificationParams {
     pub matching: MatchingParams,
     /// Least number of guided matches to attempt the model (ORB-SLAM's `ComputeSim3`: 20).
     pub min_matches: usize,
-    /// The robust estimation ([`ransac`](super::ransac)).
+    /// The robust estimation of the two-view model (RANSAC on F and H; see [`RansacParams`]).
     pub ransac: RansacParams,
 }
 

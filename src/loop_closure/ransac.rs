@@ -2,44 +2,7 @@
 //! matrix and on the homography, then a choice between them (the homography is the fallback
 //! for planar scenes and pure rotations, where the fundamental matrix is not determined).
 //!
-//! The algorithm, with its sources:
-//! 1. **RANSAC** (Fischler & Bolles 1981) for each model: minimal samples of 8 (F, eight-point)
-//!    or 4 (H, DLT) correspondences drawn without replacement from a SplitMix64 stream
-//!    seeded per query (`RansacParams::seed` mixed with the two keyframes' entry ids), so a
-//!    detection is reproducible; at most `max_iterations` samples (500, DLoopDetector's
-//!    `max_ransac_iterations`), fewer once the best model's inlier ratio w gives
-//!    ⌈ln(1 − p)/ln(1 − wˢ)⌉ ≤ the samples drawn, with p = `confidence` (0.99, DLoopDetector's
-//!    `ransac_probability`).
-//! 2. **Scoring** as ORB-SLAM's `Initializer::CheckFundamental` / `CheckHomography`
-//!    (Mur-Artal et al., "ORB-SLAM", IEEE T-RO 2015, §IV): with σ = `sigma` pixels, each
-//!    correspondence adds, for each of its two errors e² (see [`geometry`](super::geometry))
-//!    below the χ² threshold T·σ², the amount (Γ − e²/σ²) to the model's score, and is an
-//!    inlier when both errors are below it; T = 3.841 for F (one degree of freedom: a
-//!    point-to-line distance), T = 5.991 for H (two: a point-to-point distance), Γ = 5.991 for
-//!    both, so the scores of the two models compare. With σ = 1 px the F threshold is
-//!    √3.841 = 1.96 px, DLoopDetector's 2 px `max_reprojection_error`.
-//! 3. **Refinement**: the best model is re-estimated by least squares on its inliers (all of
-//!    them, not a minimal sample) and kept when that raises the score; twice at most.
-//! 4. **Model choice** (ORB-SLAM, §IV): R_H = S_H/(S_H + S_F); the homography is chosen when
-//!    R_H > `homography_ratio` (0.45), the fundamental matrix otherwise; a model qualifies
-//!    only with at least `min_inliers` inliers (40, ORB-SLAM's acceptance threshold for a
-//!    loop, see below), and when only one qualifies it is taken whatever R_H.
-//!
-//! **Why 40 inliers.** ORB-SLAM (`LoopClosing::ComputeSim3`) runs its Sim3 RANSAC and
-//! optimisation with at least 20 inliers, then projects the matched keyframe's map points
-//! into the query and accepts the loop only when **40** matches support the Sim3
-//! (`nTotalMatches >= 40`). A detector without map points has no projection step, so the
-//! two-view model's inliers take that role and carry the final threshold. With 20, regular
-//! repeated structure passes: on the synthetic route of `examples/slam_loop_closure.rs`,
-//! facades with the same window grid 115–295 m apart gave five fundamental matrices with 20–24
-//! inliers out of 30–57 matches (a grid matched to a shifted grid is geometrically
-//! consistent), while every correct loop there had ≥ 103 inliers and every loop of the real
-//! drive frames ≥ 180.
-//!
-//! Differences from DLoopDetector's `FSolver::checkFundamentalMat`: it stops at the first
-//! model with 12 inliers counted on one image's epipolar distance; here both distances count,
-//! the best model is kept, and at least 40 inliers are required. Twelve inliers are too few
-//! to separate a true loop from chance: eight of them are the sample itself.
+//! The algorithm and the source of each default are documented on [`RansacParams`].
 
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +17,49 @@ pub const CHI2_1DOF: f64 = 3.841;
 /// constant Γ of both models.
 pub const CHI2_2DOF: f64 = 5.991;
 
-/// Parameters of the robust estimation (module docs give each default's source).
+/// Parameters of the robust estimation of a loop candidate's two-view model: RANSAC on the
+/// fundamental matrix and on the homography, then a choice between them (the homography is the
+/// fallback for planar scenes and pure rotations, where the fundamental matrix is not
+/// determined).
+///
+/// The algorithm, with its sources:
+/// 1. **RANSAC** (Fischler & Bolles 1981) for each model: minimal samples of 8 (F, eight-point)
+///    or 4 (H, DLT) correspondences drawn without replacement from a SplitMix64 stream
+///    seeded per query (`RansacParams::seed` mixed with the two keyframes' entry ids), so a
+///    detection is reproducible; at most `max_iterations` samples (500, DLoopDetector's
+///    `max_ransac_iterations`), fewer once the best model's inlier ratio w gives
+///    ⌈ln(1 − p)/ln(1 − wˢ)⌉ ≤ the samples drawn, with p = `confidence` (0.99, DLoopDetector's
+///    `ransac_probability`).
+/// 2. **Scoring** as ORB-SLAM's `Initializer::CheckFundamental` / `CheckHomography`
+///    (Mur-Artal et al., "ORB-SLAM", IEEE T-RO 2015, §IV): with σ = `sigma` pixels, each
+///    correspondence adds, for each of its two errors e² (F: the distances of each point to the epipolar line of the other; H: the transfer distances both ways)
+///    below the χ² threshold T·σ², the amount (Γ − e²/σ²) to the model's score, and is an
+///    inlier when both errors are below it; T = 3.841 for F (one degree of freedom: a
+///    point-to-line distance), T = 5.991 for H (two: a point-to-point distance), Γ = 5.991 for
+///    both, so the scores of the two models compare. With σ = 1 px the F threshold is
+///    √3.841 = 1.96 px, DLoopDetector's 2 px `max_reprojection_error`.
+/// 3. **Refinement**: the best model is re-estimated by least squares on its inliers (all of
+///    them, not a minimal sample) and kept when that raises the score; twice at most.
+/// 4. **Model choice** (ORB-SLAM, §IV): R_H = S_H/(S_H + S_F); the homography is chosen when
+///    R_H > `homography_ratio` (0.45), the fundamental matrix otherwise; a model qualifies
+///    only with at least `min_inliers` inliers (40, ORB-SLAM's acceptance threshold for a
+///    loop, see below), and when only one qualifies it is taken whatever R_H.
+///
+/// **Why 40 inliers.** ORB-SLAM (`LoopClosing::ComputeSim3`) runs its Sim3 RANSAC and
+/// optimisation with at least 20 inliers, then projects the matched keyframe's map points
+/// into the query and accepts the loop only when **40** matches support the Sim3
+/// (`nTotalMatches >= 40`). A detector without map points has no projection step, so the
+/// two-view model's inliers take that role and carry the final threshold. With 20, regular
+/// repeated structure passes: on the synthetic route of `examples/slam_loop_closure.rs`,
+/// facades with the same window grid 115–295 m apart gave five fundamental matrices with 20–24
+/// inliers out of 30–57 matches (a grid matched to a shifted grid is geometrically
+/// consistent), while every correct loop there had ≥ 103 inliers and every loop of the real
+/// drive frames ≥ 180.
+///
+/// Differences from DLoopDetector's `FSolver::checkFundamentalMat`: it stops at the first
+/// model with 12 inliers counted on one image's epipolar distance; here both distances count,
+/// the best model is kept, and at least 40 inliers are required. Twelve inliers are too few
+/// to separate a true loop from chance: eight of them are the sample itself.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RansacParams {
