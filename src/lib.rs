@@ -10,6 +10,12 @@
 //! ```text
 //! ThermalFrame (u16 counts) ─▶ Preprocessor ─▶ GrayImage (u8) ─▶ Extractor ─▶ Features
 //! ```
+//!
+//! Without default features only the core is built: [`frame`], [`preprocess`], [`features`],
+//! [`vocabulary`], [`bow`], [`scoring`], [`database`] and [`loop_closure`]. The Cargo features
+//! `dataset` (sequence readers and ground truth), `synth` (the synthetic thermal world) and
+//! `eval` (the evaluation harness) add the modules of the same names on top of it; all three
+//! are default.
 #![warn(missing_docs)]
 
 // Internal (atomic file writes); public but hidden only because the `tvpr` binary's
@@ -19,17 +25,20 @@
 pub mod atomic;
 pub mod bow;
 pub mod database;
+#[cfg(feature = "dataset")]
 pub mod dataset;
 mod envelope;
 pub mod error;
+#[cfg(feature = "eval")]
 pub mod eval;
 pub mod features;
 pub mod frame;
 pub mod loop_closure;
 mod prefetch;
-mod stats;
 pub mod preprocess;
 pub mod scoring;
+mod stats;
+#[cfg(feature = "synth")]
 pub mod synth;
 pub mod vocabulary;
 

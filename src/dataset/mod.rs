@@ -16,7 +16,7 @@
 //!   10 and 5 m) and the nearest one, with a kiddo k-d tree.
 //! - [`SensorStats`] measures a camera's noise on any ordered run of raw frames (temporal σ,
 //!   static pattern σ, column σ, frame range; [`sensor_stats`]).
-//! - [`fixture`] writes tiny sequences for tests.
+//! - `fixture` (Cargo feature `test-support`) writes tiny sequences for tests.
 //!
 //! Units: positions in metres, angles in radians in memory (degrees in pose files), times in
 //! integer nanoseconds. Place distances are x–y (altitude ignored).
@@ -36,6 +36,7 @@
 //! ```
 
 pub mod catalog;
+#[cfg(feature = "test-support")]
 pub mod fixture;
 pub mod folder;
 pub mod ground_truth;

@@ -541,7 +541,8 @@ fn measure(
     })
 }
 
-#[cfg(test)]
+// The test frames come from the synthetic world's random generator.
+#[cfg(all(test, feature = "synth"))]
 mod tests {
     use super::*;
     use crate::synth::rng::Rng;
