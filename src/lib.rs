@@ -18,11 +18,7 @@
 //! are default.
 #![warn(missing_docs)]
 
-// Internal (atomic file writes); public but hidden only because the `tvpr` binary's
-// index.rs still calls `write_bytes_atomic`. Not part of the API: make it private once no
-// target outside the library uses it.
-#[doc(hidden)]
-pub mod atomic;
+mod atomic;
 pub mod bow;
 pub mod database;
 #[cfg(feature = "dataset")]
