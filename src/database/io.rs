@@ -54,13 +54,13 @@ use crate::scoring::ScoringType;
 use twox_hash::XxHash3_64;
 
 /// The first 8 bytes of a database file.
-pub const MAGIC: [u8; 8] = *b"\x89TVPRDB\n";
+pub(crate) const MAGIC: [u8; 8] = *b"\x89TVPRDB\n";
 /// The format version written by this build (and the only one it reads).
-pub const VERSION: u32 = 3;
+pub(crate) const VERSION: u32 = 3;
 /// Length of the fixed header.
-pub const HEADER_LEN: usize = 48;
+pub(crate) const HEADER_LEN: usize = 48;
 /// Length of the trailing checksum (XXH3-64).
-pub const CHECKSUM_LEN: usize = 8;
+pub(crate) const CHECKSUM_LEN: usize = 8;
 
 /// Magic, version, header and checksum sizes, and where the payload length is (byte 40).
 const ENVELOPE: Envelope = Envelope {
