@@ -24,6 +24,7 @@ pub mod frame;
 pub mod loop_closure;
 mod prefetch;
 pub mod preprocess;
+mod rng;
 pub mod scoring;
 pub mod synth;
 pub mod vocabulary;

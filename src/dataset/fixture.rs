@@ -30,6 +30,7 @@ use super::sthereo::{
 use crate::atomic::write_bytes_atomic;
 use crate::error::{Error, Result};
 use crate::frame::ThermalFrame;
+use crate::rng::mix64;
 
 /// Field separator of the written pose file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -245,15 +246,16 @@ impl FixtureSpec {
     }
 }
 
-/// A pseudo-random value in [0, 1) for a cell (SplitMix64 finaliser of its coordinates).
+/// A pseudo-random value in [0, 1) for a cell: the top 53 bits of the SplitMix64 finaliser
+/// ([`crate::rng::mix64`]) of `x·0x9E3779B97F4A7C15 + y·0xC2B2AE3D27D4EB4F +
+/// seed·0x165667B19E3779F9` (wrapping), over 2⁵³.
 fn cell_hash(x: i64, y: i64, seed: u64) -> f64 {
-    let mut z = (x as u64)
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add((y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F))
-        .wrapping_add(seed.wrapping_mul(0x1656_67B1_9E37_79F9));
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
+    let z = mix64(
+        (x as u64)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add((y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F))
+            .wrapping_add(seed.wrapping_mul(0x1656_67B1_9E37_79F9)),
+    );
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 

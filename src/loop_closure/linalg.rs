@@ -289,7 +289,7 @@ mod tests {
         let mut x = [1.0, -2.0, 0.5, 3.0, 0.0, 1.5, -1.0, 2.0, 0.25];
         let n = x.iter().map(|v: &f64| v * v).sum::<f64>().sqrt();
         x.iter_mut().for_each(|v| *v /= n);
-        let mut rng = crate::vocabulary::rng::SplitMix64::new(5);
+        let mut rng = crate::rng::SplitMix64::new(5);
         let mut rows = [[0.0; 9]; 8];
         for row in rows.iter_mut() {
             for v in row.iter_mut() {

@@ -303,7 +303,7 @@ mod tests {
     fn every_kernel_gives_the_same_matches() {
         // 600 random features on each side under the same 40 nodes, the other side's a noisy
         // copy of the query's half the time: near ties, ratio rejections and taken features.
-        let mut rng = crate::vocabulary::rng::SplitMix64::new(5);
+        let mut rng = crate::rng::SplitMix64::new(5);
         let mut next = || rng.next_u64();
         let n = 600u32;
         let q: Vec<Descriptor> = (0..n)

@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 use super::geometry::{self, Point};
 use super::linalg::{self, Mat3};
 use crate::error::{Error, Result};
-use crate::vocabulary::rng::{mix64, SplitMix64};
+use crate::rng::{mix64, SplitMix64};
 
 /// χ² threshold of one degree of freedom at 95 % (F's point-to-line error).
 pub const CHI2_1DOF: f64 = 3.841;

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use super::*;
 use crate::features::{Descriptor, KeyPoint};
+use crate::rng::SplitMix64;
 use crate::scoring::ScoringType;
-use crate::vocabulary::rng::SplitMix64;
 use crate::vocabulary::{NoProgress, TrainParams};
 
 fn random_descriptors(rng: &mut SplitMix64, n: usize) -> Vec<Descriptor> {

@@ -5,8 +5,8 @@
 //!
 //! Algorithms (implemented here from their published descriptions):
 //! - SplitMix64 (G. Steele, D. Lea, C. Flood, "Fast splittable pseudorandom number
-//!   generators", OOPSLA 2014; constants as in Vigna's public-domain reference): state
-//!   `+= 0x9E3779B97F4A7C15`, then two xor-shift-multiply rounds.
+//!   generators", OOPSLA 2014): the crate's one definition, [`crate::rng`]; [`mix64`] is one
+//!   output of a stream whose state is the input, [`Rng`] a stream seeded by a hash.
 //! - `lowbias32` (C. Wellons, "Prospecting for hash functions", 2018): a 32-bit integer hash
 //!   `x ^= x>>16; x *= 0x7feb352d; x ^= x>>15; x *= 0x846ca68b; x ^= x>>16`.
 //! - Value noise: hashed values on the integer lattice, blended with the quintic fade
@@ -15,18 +15,16 @@
 //!   of the inverse standard-normal CDF (Acklam's rational approximation, relative error
 //!   < 1.15e-9) indexed by hash bits.
 //!
-//! No crate is used: the world needs *counter-based* reproducibility (value = f(seed, index))
+//! No crate is used for the rest: the world needs *counter-based* reproducibility (value = f(seed, index))
 //! rather than a stream, and these few lines are cheaper than adapting a stream generator.
 
 use super::floor::floor_f32;
+use crate::rng::SplitMix64;
 
 /// One SplitMix64 output for input `x` (a bijective 64-bit mix).
 #[inline]
 pub(crate) fn mix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    SplitMix64::new(x).next_u64()
 }
 
 /// Hashes a sequence of words into one (order-sensitive).
@@ -65,24 +63,21 @@ pub(crate) fn unit64(h: u64) -> f64 {
 /// A sequential generator (SplitMix64) for building the scene.
 #[derive(Clone, Debug)]
 pub(crate) struct Rng {
-    state: u64,
+    stream: SplitMix64,
 }
 
 impl Rng {
     /// A generator for `(seed, purpose)`; different purposes give independent streams.
     pub(crate) fn new(seed: u64, purpose: u64) -> Self {
         Self {
-            state: hash(&[seed, purpose]),
+            stream: SplitMix64::new(hash(&[seed, purpose])),
         }
     }
 
     /// The next 64 random bits.
+    #[inline]
     pub(crate) fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.stream.next_u64()
     }
 
     /// Uniform in [0, 1).

@@ -31,8 +31,8 @@ use super::centroid::BitCounts;
 use super::distance::{with_kernel, Kernel};
 #[cfg(test)]
 use super::distance::{Nearest, Scalar};
-use super::rng::SplitMix64;
 use crate::features::Descriptor;
+use crate::rng::SplitMix64;
 
 /// Descriptors per parallel work item; fixed, so results never depend on the thread count.
 const CHUNK: usize = 4096;

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::preprocess::StyleChoice;
+use crate::rng::SplitMix64;
 
 /// The contents of a styles file: named codes, all of one length.
 #[derive(Clone, Debug, PartialEq)]
@@ -174,24 +175,10 @@ impl StyleBook {
     }
 }
 
-/// SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number generators",
-/// OOPSLA 2014; the constants of Vigna's reference `splitmix64.c`).
-#[derive(Clone, Debug)]
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform draw in the open interval (0, 1): `((x >> 11) + 0.5) · 2⁻⁵³`.
-    fn next_open01(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
-    }
+/// A uniform draw in the open interval (0, 1) from the crate's SplitMix64
+/// ([`crate::rng`]): `((x >> 11) + 0.5) · 2⁻⁵³`.
+fn next_open01(rng: &mut SplitMix64) -> f64 {
+    ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
 }
 
 /// A style code of length `dim` drawn from N(0, I), reproducibly from `seed`.
@@ -226,10 +213,10 @@ impl SplitMix64 {
 ///     return numpy.float32(out[:dim])
 /// ```
 pub fn seeded_style(seed: u64, dim: usize) -> Vec<f32> {
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     let mut out = Vec::with_capacity(dim + 1);
     while out.len() < dim {
-        let (u1, u2) = (rng.next_open01(), rng.next_open01());
+        let (u1, u2) = (next_open01(&mut rng), next_open01(&mut rng));
         let r = (-2.0 * u1.ln()).sqrt();
         let a = 2.0 * std::f64::consts::PI * u2;
         out.push((r * a.cos()) as f32);
@@ -327,22 +314,6 @@ mod tests {
         assert!(mean.abs() < 0.02, "mean {mean}");
         assert!((var - 1.0).abs() < 0.02, "variance {var}");
         assert!(v.iter().all(|x| x.is_finite()));
-    }
-
-    #[test]
-    fn splitmix_matches_the_reference_sequence() {
-        // First outputs of splitmix64.c seeded with 1234567, a widely quoted test vector (the
-        // Python transcription in the docs of `seeded_style` gives the same).
-        let mut r = SplitMix64(1_234_567);
-        let got: Vec<u64> = (0..3).map(|_| r.next_u64()).collect();
-        assert_eq!(
-            got,
-            [
-                6_457_827_717_110_365_317,
-                3_203_168_211_198_807_973,
-                9_817_491_932_198_370_423
-            ]
-        );
     }
 
     #[test]
