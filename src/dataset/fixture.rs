@@ -24,9 +24,7 @@ use std::path::{Path, PathBuf};
 use super::folder::{FRAMES_DIR, POSES_FILE};
 use super::pose::{wrap_angle, Pose};
 use super::sequence::ThermalCamera;
-use super::sthereo::{
-    calibration_file, image_dir, DATA_STAMP_FILE, GLOBAL_POSE_FILE, LOCAL_POSE_FILE,
-};
+use super::sthereo_writer::{seconds_text, PoseFileKind, SthereoWriter};
 use crate::atomic::write_bytes_atomic;
 use crate::error::{Error, Result};
 use crate::frame::ThermalFrame;
@@ -259,10 +257,6 @@ fn cell_hash(x: i64, y: i64, seed: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-fn seconds_text(t_ns: u64) -> String {
-    format!("{}.{:09}", t_ns / 1_000_000_000, t_ns % 1_000_000_000)
-}
-
 fn join(fields: &[String], sep: Separator) -> String {
     match sep {
         Separator::Comma => fields.join(","),
@@ -295,79 +289,71 @@ pub fn intrinsics_yaml(width: u32, height: u32) -> String {
 /// Writes a STheReO-layout sequence `spec.folder_name` inside `dir` (see the
 /// [module docs](self)).
 pub fn write_fixture(dir: &Path, spec: &FixtureSpec) -> Result<Fixture> {
-    let root = dir.join(&spec.folder_name);
-    mkdir(&root)?;
+    let writer = SthereoWriter::create(dir.join(&spec.folder_name), ThermalCamera::Left)?;
+    let root = writer.root().to_path_buf();
     let frame_times = spec.frame_times();
     let true_poses: Vec<Pose> = frame_times.iter().map(|&t| spec.pose_at(t)).collect();
     if spec.write_images {
-        let images = root.join(image_dir(ThermalCamera::Left));
-        mkdir(&images)?;
-        for (t, pose) in frame_times.iter().zip(&true_poses) {
-            spec.image_at(pose)?
-                .save_png16(images.join(format!("{t}.png")))?;
+        writer.create_image_dir()?;
+        for (&t, pose) in frame_times.iter().zip(&true_poses) {
+            writer.write_image(t.into(), &spec.image_at(pose)?)?;
         }
     } else {
         mkdir(&root.join("image"))?;
     }
 
     let pose_times = spec.pose_times(&frame_times)?;
-    let pose_path = match spec.pose_file {
-        PoseFileChoice::Global => Some(root.join(GLOBAL_POSE_FILE)),
-        PoseFileChoice::Local => Some(root.join(LOCAL_POSE_FILE)),
+    let pose_kind = match spec.pose_file {
+        PoseFileChoice::Global => Some(PoseFileKind::Global),
+        PoseFileChoice::Local => Some(PoseFileKind::Local),
         PoseFileChoice::None => None,
     };
-    if let Some(path) = &pose_path {
-        mkdir(path.parent().expect("pose file has a parent"))?;
-        let mut text = String::new();
-        if spec.pose_header {
-            let h: Vec<String> = [
-                "t_sec",
-                "E_utm",
-                "N_utm",
-                "alt",
-                "roll_deg",
-                "pitch_deg",
-                "yaw_deg",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-            text.push_str(&join(&h, spec.separator));
-            text.push('\n');
+    let pose_path = match pose_kind {
+        Some(kind) => {
+            let mut text = String::new();
+            if spec.pose_header {
+                let h: Vec<String> = [
+                    "t_sec",
+                    "E_utm",
+                    "N_utm",
+                    "alt",
+                    "roll_deg",
+                    "pitch_deg",
+                    "yaw_deg",
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+                text.push_str(&join(&h, spec.separator));
+                text.push('\n');
+            }
+            for &t in &pose_times {
+                let p = spec.pose_at(t);
+                let fields = vec![
+                    seconds_text(t.into()),
+                    format!("{:.6}", p.x),
+                    format!("{:.6}", p.y),
+                    format!("{:.6}", p.z),
+                    "0.0".to_string(),
+                    "0.0".to_string(),
+                    yaw_deg_text(&p),
+                ];
+                text.push_str(&join(&fields, spec.separator));
+                text.push('\n');
+            }
+            Some(writer.write_poses(kind, &text)?)
         }
-        for &t in &pose_times {
-            let p = spec.pose_at(t);
-            let fields = vec![
-                seconds_text(t),
-                format!("{:.6}", p.x),
-                format!("{:.6}", p.y),
-                format!("{:.6}", p.z),
-                "0.0".to_string(),
-                "0.0".to_string(),
-                yaw_deg_text(&p),
-            ];
-            text.push_str(&join(&fields, spec.separator));
-            text.push('\n');
-        }
-        write_bytes_atomic(path, text.as_bytes())?;
-    }
+        None => None,
+    };
 
     if spec.write_intrinsics {
-        let path = root.join(calibration_file(ThermalCamera::Left));
-        mkdir(path.parent().expect("calibration file has a parent"))?;
-        write_bytes_atomic(&path, intrinsics_yaml(spec.width, spec.height).as_bytes())?;
+        writer.write_calibration(&intrinsics_yaml(spec.width, spec.height))?;
     }
     if spec.write_data_stamp {
-        let path = root.join(DATA_STAMP_FILE);
-        mkdir(path.parent().expect("stamp file has a parent"))?;
-        let mut rows: Vec<(u64, &str)> = frame_times
-            .iter()
-            .map(|&t| (t, "stereo_thermal_14_left"))
-            .collect();
-        rows.extend(pose_times.iter().map(|&t| (t, "inspva")));
+        let mut rows = writer.frame_stamps(frame_times.iter().map(|&t| t.into()));
+        rows.extend(pose_times.iter().map(|&t| (t.into(), "inspva")));
         rows.sort();
-        let text: String = rows.iter().map(|(t, n)| format!("{t},{n}\n")).collect();
-        write_bytes_atomic(&path, text.as_bytes())?;
+        writer.write_data_stamp(&rows)?;
     }
     Ok(Fixture {
         dir: root,

@@ -16,7 +16,8 @@
 //!   10 and 5 m) and the nearest one, with a kiddo k-d tree.
 //! - [`SensorStats`] measures a camera's noise on any ordered run of raw frames (temporal σ,
 //!   static pattern σ, column σ, frame range; [`sensor_stats`]).
-//! - [`fixture`] writes tiny sequences for tests.
+//! - [`sthereo_writer`] writes a sequence in the STheReO layout (the synthetic world and the
+//!   fixture use it); [`fixture`] writes tiny sequences for tests.
 //!
 //! Units: positions in metres, angles in radians in memory (degrees in pose files), times in
 //! integer nanoseconds. Place distances are x–y (altitude ignored).
@@ -46,6 +47,7 @@ pub mod sampling;
 pub mod sensor_stats;
 pub mod sequence;
 pub mod sthereo;
+pub mod sthereo_writer;
 mod table;
 
 pub use catalog::{canonical_sequence_name, detect_layout, Dataset, SequenceEntry};

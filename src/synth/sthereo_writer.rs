@@ -10,6 +10,10 @@
 //! DIR/<prefix>_<time>/calibration/thermal_14bit_left.yaml     ROS camera_info (OpenCV YAML)
 //! ```
 //!
+//! The sequence folders are written by [`crate::dataset::sthereo_writer::SthereoWriter`]
+//! (the layout shared with the test fixture); this module adds `world.json`, the time stamps
+//! and the row formats.
+//!
 //! Pose files have no header, like the real ones, one row per frame; x, y, z are metres east,
 //! north and up in the world frame, yaw is counter-clockwise from east (degrees), and the
 //! pose is the camera's. Time stamps are UNIX nanoseconds of the site's local clock time on
@@ -23,6 +27,8 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::atomic::write_bytes_atomic;
+use crate::dataset::sthereo_writer::{seconds_text, PoseFileKind, SthereoWriter};
+use crate::dataset::ThermalCamera;
 use crate::error::{Error, Result};
 
 use super::conditions::Drive;
@@ -86,14 +92,6 @@ pub fn start_ns(site: &Site, day_of_year: i64, hour: f64) -> i64 {
     let days = days_from_civil(site.year as i64, 1, 1) + day_of_year - 1;
     let local_midnight = days * 86_400 - (site.utc_offset_h * 3600.0).round() as i64;
     local_midnight * 1_000_000_000 + (hour * 3.6e12).round() as i64
-}
-
-fn ns_to_sec(ns: i64) -> String {
-    format!(
-        "{}.{:09}",
-        ns.div_euclid(1_000_000_000),
-        ns.rem_euclid(1_000_000_000)
-    )
 }
 
 /// The calibration file in the format of STheReO's `thermal_14bit_left.yaml`.
@@ -165,16 +163,8 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
     let mut sequences = Vec::new();
     for (k, &drive) in drives.iter().enumerate() {
         let name = format!("{prefix}_{}", drive.name());
-        let seq = out.join(&name);
-        let img_dir = seq.join("image").join("stereo_thermal_14_left");
-        for d in [
-            &img_dir,
-            &seq.join("pose"),
-            &seq.join("sensor_data"),
-            &seq.join("calibration"),
-        ] {
-            mkdir(d)?;
-        }
+        let writer = SthereoWriter::create(out.join(&name), ThermalCamera::Left)?;
+        writer.create_image_dir()?;
         let trav = world.traversal(drive, k as u32);
         let scene = world.scene(&thermal, drive, &trav)?;
         let sensor = world.sensor(&scene, &trav);
@@ -194,17 +184,16 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
             .into_par_iter()
             .try_for_each(|i| -> Result<()> {
                 let frame = world.render_frame(&thermal, &scene, &sensor, &trav, i)?;
-                frame.save_png16(img_dir.join(format!("{}.png", stamps[i])))?;
+                writer.write_image(stamps[i].into(), &frame)?;
                 progress(Progress::Frame);
                 Ok(())
             })?;
         let mut pose = String::new();
-        let mut stamp_csv = String::new();
         for (f, &ns) in trav.frames.iter().zip(&stamps) {
             let _ = writeln!(
                 pose,
                 "{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
-                ns_to_sec(ns),
+                seconds_text(ns.into()),
                 f.position[0],
                 f.position[1],
                 f.position[2],
@@ -212,18 +201,11 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
                 f.pitch.to_degrees(),
                 f.yaw.to_degrees()
             );
-            let _ = writeln!(stamp_csv, "{ns},stereo_thermal_14_left");
         }
-        write_bytes_atomic(&seq.join("pose").join("global_pose.csv"), pose.as_bytes())?;
-        write_bytes_atomic(&seq.join("pose").join("local_pose.csv"), pose.as_bytes())?;
-        write_bytes_atomic(
-            &seq.join("sensor_data").join("data_stamp.csv"),
-            stamp_csv.as_bytes(),
-        )?;
-        write_bytes_atomic(
-            &seq.join("calibration").join("thermal_14bit_left.yaml"),
-            calibration_yaml(world).as_bytes(),
-        )?;
+        writer.write_poses(PoseFileKind::Global, &pose)?;
+        writer.write_poses(PoseFileKind::Local, &pose)?;
+        writer.write_data_stamp(&writer.frame_stamps(stamps.iter().map(|&ns| ns.into())))?;
+        writer.write_calibration(&calibration_yaml(world))?;
         sequences.push(SequenceSummary {
             name,
             drive,
@@ -336,6 +318,5 @@ mod tests {
         assert_eq!(start_ns(&site, 288, 0.0), 1_634_223_600_000_000_000);
         // STheReO's Valley evening: 27 August 2021 (day 239), 23:15 KST.
         assert_eq!(start_ns(&site, 239, 23.25), 1_630_073_700_000_000_000);
-        assert_eq!(ns_to_sec(1_634_223_600_123_456_789), "1634223600.123456789");
     }
 }
