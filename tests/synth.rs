@@ -269,7 +269,7 @@ fn evening_frames_are_lower_and_narrower_than_afternoon_at_the_same_place() {
         world.scene(&thermal, TimeOfDay::Evening, &te).unwrap(),
     );
     let (na, ne) = (world.sensor(&sa, &ta), world.sensor(&se, &te));
-    let c = &world.params.camera;
+    let c = &world.params.camera.intrinsics;
     let (w, h) = (c.width as usize, c.height as usize);
     let v0 = c.cy.ceil() as usize + 2;
     let v1 = (h as f64 * 0.85) as usize;
@@ -305,7 +305,7 @@ fn invalid_parameters_are_errors() {
     p.length_m = 5.0;
     assert!(World::generate(&p).is_err());
     let mut p = tiny(1);
-    p.camera.fx = -1.0;
+    p.camera.intrinsics.fx = -1.0;
     assert!(World::generate(&p).is_err());
     let world = World::generate(&tiny(1)).unwrap();
     assert!(world.thermal(&[] as &[TimeOfDay]).is_err());
@@ -358,7 +358,7 @@ fn the_day_s_conditions_change_the_sky_the_air_and_the_water_as_the_physics_says
             .render_frame(&thermal, &scene, &world.sensor(&scene, &trav), &trav, 3)
             .unwrap()
     };
-    let c = &world.params.camera;
+    let c = &world.params.camera.intrinsics;
     let w = c.width as usize;
     let top_row_mean =
         |f: &ThermalFrame| f.counts()[w..2 * w].iter().map(|&v| v as f64).sum::<f64>() / w as f64;

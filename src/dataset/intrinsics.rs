@@ -37,10 +37,16 @@ use std::path::Path;
 use super::table::read_text;
 use crate::error::{Error, Result};
 
-/// Pinhole intrinsics and lens distortion of one camera.
+/// Pinhole intrinsics and lens distortion of one camera: the crate's one pinhole-camera type
+/// (the synthetic world's camera, `synth::CameraParams`, wraps it).
+///
+/// Serialised (serde) with the size, focal lengths and principal point always present, and
+/// `camera_name`, `skew`, `distortion_model` and `distortion` only when set (not `None`, not
+/// 0, not empty); each of those reads back as its default when absent.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CameraIntrinsics {
     /// The camera's name in the file (`camera_name`), if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera_name: Option<String>,
     /// Image width in pixels.
     pub width: u32,
@@ -55,15 +61,61 @@ pub struct CameraIntrinsics {
     /// Principal point y, pixels (K\[1\]\[2\]).
     pub cy: f64,
     /// Skew (K\[0\]\[1\]); 0 for every usual calibration.
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub skew: f64,
     /// The distortion model named in the file (`plumb_bob` = OpenCV's k1, k2, p1, p2, k3;
     /// `equidistant` = fisheye k1..k4; …); `None` if the file does not say.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distortion_model: Option<String>,
     /// The distortion coefficients in file order (empty if none are given).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub distortion: Vec<f64>,
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 impl CameraIntrinsics {
+    /// An ideal pinhole (no name, skew or distortion).
+    pub fn pinhole(width: u32, height: u32, fx: f64, fy: f64, cx: f64, cy: f64) -> Self {
+        Self {
+            camera_name: None,
+            width,
+            height,
+            fx,
+            fy,
+            cx,
+            cy,
+            skew: 0.0,
+            distortion_model: None,
+            distortion: Vec::new(),
+        }
+    }
+
+    /// The same camera at `width × height`: with `sx = width / self.width` and
+    /// `sy = height / self.height`, `fx·sx`, `fy·sy`, `cx·sx`, `cy·sy`, `skew·sx`; the
+    /// distortion (in normalised coordinates) is unchanged.
+    pub fn scaled(&self, width: u32, height: u32) -> Self {
+        let sx = width as f64 / self.width as f64;
+        let sy = height as f64 / self.height as f64;
+        Self {
+            width,
+            height,
+            fx: self.fx * sx,
+            fy: self.fy * sy,
+            cx: self.cx * sx,
+            cy: self.cy * sy,
+            skew: self.skew * sx,
+            ..self.clone()
+        }
+    }
+
+    /// Whether the camera is an ideal pinhole: zero skew and every distortion coefficient 0.
+    pub fn is_ideal_pinhole(&self) -> bool {
+        self.skew == 0.0 && self.distortion.iter().all(|&d| d == 0.0)
+    }
+
     /// Reads a camera_info YAML file. Errors name the file, and the line of a bad value.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
@@ -128,15 +180,10 @@ impl CameraIntrinsics {
         };
         Ok(Self {
             camera_name: text_value(&["camera_name"]),
-            width,
-            height,
-            fx,
-            fy,
-            cx,
-            cy,
             skew,
             distortion_model: text_value(&["distortion_model"]),
             distortion,
+            ..Self::pinhole(width, height, fx, fy, cx, cy)
         })
     }
 

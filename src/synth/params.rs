@@ -4,6 +4,7 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::dataset::CameraIntrinsics;
 use crate::error::{Error, Result};
 
 use super::climate::Climate;
@@ -12,21 +13,16 @@ use super::sun::Site;
 
 /// The thermal camera: STheReO's left 14-bit thermal camera by default
 /// (`sthereo_thermal_14bit_left.yaml`: 640×512, fx 429.433, fy 429.531, cx 311.119,
-/// cy 266.128), rendered as an ideal pinhole (the written calibration has zero distortion).
+/// cy 266.128), rendered as an ideal pinhole (the written calibration has zero distortion;
+/// [`WorldParams::validate`] rejects skew or distortion).
+///
+/// Serialised flat: `width`, `height`, `fx`, `fy`, `cx`, `cy` (the [`CameraIntrinsics`]),
+/// then `height_m` and `hood`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CameraParams {
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Focal length in pixels along x.
-    pub fx: f64,
-    /// Focal length in pixels along y.
-    pub fy: f64,
-    /// Principal point x.
-    pub cx: f64,
-    /// Principal point y.
-    pub cy: f64,
+    /// Image size, focal lengths and principal point, pixels.
+    #[serde(flatten)]
+    pub intrinsics: CameraIntrinsics,
     /// Height of the camera above the road, m (default 1.5).
     pub height_m: f64,
     /// Whether the (engine-warmed) hood of the ego car is in view at the bottom.
@@ -36,12 +32,14 @@ pub struct CameraParams {
 impl Default for CameraParams {
     fn default() -> Self {
         Self {
-            width: 640,
-            height: 512,
-            fx: 429.432_887_145_5,
-            fy: 429.531_427_501_9,
-            cx: 311.119_236_344_6,
-            cy: 266.128_175_754_6,
+            intrinsics: CameraIntrinsics::pinhole(
+                640,
+                512,
+                429.432_887_145_5,
+                429.531_427_501_9,
+                311.119_236_344_6,
+                266.128_175_754_6,
+            ),
             height_m: 1.5,
             hood: true,
         }
@@ -49,17 +47,11 @@ impl Default for CameraParams {
 }
 
 impl CameraParams {
-    /// The same camera at `width × height` (intrinsics scaled), for tests and previews.
+    /// The same camera at `width × height` (intrinsics scaled, [`CameraIntrinsics::scaled`]),
+    /// for tests and previews.
     pub fn scaled(&self, width: u32, height: u32) -> Self {
-        let sx = width as f64 / self.width as f64;
-        let sy = height as f64 / self.height as f64;
         Self {
-            width,
-            height,
-            fx: self.fx * sx,
-            fy: self.fy * sy,
-            cx: self.cx * sx,
-            cy: self.cy * sy,
+            intrinsics: self.intrinsics.scaled(width, height),
             ..self.clone()
         }
     }
@@ -271,7 +263,7 @@ impl WorldParams {
     /// Checks the ranges (written as `!(in range)` so that NaN fails every check).
     #[allow(clippy::nonminimal_bool, clippy::neg_cmp_op_on_partial_ord)]
     pub fn validate(&self) -> Result<()> {
-        let c = &self.camera;
+        let c = &self.camera.intrinsics;
         if !(self.length_m >= 100.0 && self.length_m <= 50_000.0) {
             return Err(Error::param(
                 "length_m",
@@ -287,10 +279,16 @@ impl WorldParams {
         if !(c.fx > 0.0 && c.fy > 0.0 && c.cx.is_finite() && c.cy.is_finite()) {
             return Err(Error::param("camera", "focal lengths must be positive"));
         }
-        if !(c.height_m > 0.2 && c.height_m < 10.0) {
+        if !c.is_ideal_pinhole() {
             return Err(Error::param(
                 "camera",
-                format!("height {} m is not in 0.2..10", c.height_m),
+                "skew and distortion must be 0 (the synthetic camera is an ideal pinhole)",
+            ));
+        }
+        if !(self.camera.height_m > 0.2 && self.camera.height_m < 10.0) {
+            return Err(Error::param(
+                "camera",
+                format!("height {} m is not in 0.2..10", self.camera.height_m),
             ));
         }
         if !(self.frame_rate_hz > 0.05 && self.frame_rate_hz <= 100.0) {
@@ -365,5 +363,31 @@ mod tests {
         v.as_object_mut().unwrap().remove("scene");
         let old: WorldParams = serde_json::from_value(v).unwrap();
         assert_eq!(old.scene, SceneKind::Town);
+    }
+
+    #[test]
+    fn camera_json_is_flat_and_exact_and_distortion_is_rejected() {
+        let c = CameraParams::default().scaled(160, 128);
+        let text = serde_json::to_string(&c).unwrap();
+        assert!(
+            text.starts_with(r#"{"width":160,"height":128,"fx":"#)
+                && text.ends_with(r#","height_m":1.5,"hood":true}"#),
+            "{text}"
+        );
+        let keys: Vec<String> =
+            serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(&text)
+                .unwrap()
+                .keys()
+                .cloned()
+                .collect();
+        assert_eq!(keys.len(), 8, "{keys:?}");
+        let back: CameraParams = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, c);
+        assert_eq!(back.intrinsics.fx.to_bits(), c.intrinsics.fx.to_bits());
+        let mut p = WorldParams::default();
+        p.camera.intrinsics.distortion = vec![0.1, 0.0, 0.0, 0.0, 0.0];
+        assert!(p.validate().is_err());
+        p.camera.intrinsics.distortion = vec![0.0; 5];
+        assert!(p.validate().is_ok());
     }
 }

@@ -704,7 +704,7 @@ pub fn sky_fraction(world: &World, scene: &TraversalScene, trav: &Traversal, fra
 
 fn setup(world: &World, scene: &TraversalScene, trav: &Traversal, frame: usize) -> FrameSetup {
     let pose: &FramePose = &trav.frames[frame];
-    let cam = &world.params.camera;
+    let cam = &world.params.camera.intrinsics;
     let (w, h) = (cam.width as usize, cam.height as usize);
     let view = View {
         cam: pose.position,
@@ -716,7 +716,7 @@ fn setup(world: &World, scene: &TraversalScene, trav: &Traversal, frame: usize) 
         cy_eff: cam.cy + cam.fy * pose.pitch.tan(),
         w,
         h,
-        hood: cam.hood,
+        hood: world.params.camera.hood,
     };
     // Dynamic objects of this frame.
     let mut dyns: Vec<DynPrim> = Vec::new();

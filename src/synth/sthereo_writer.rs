@@ -96,7 +96,7 @@ pub fn start_ns(site: &Site, day_of_year: i64, hour: f64) -> i64 {
 
 /// The calibration file in the format of STheReO's `thermal_14bit_left.yaml`.
 pub fn calibration_yaml(world: &World) -> String {
-    let c = &world.params.camera;
+    let c = &world.params.camera.intrinsics;
     let mut s = String::new();
     let _ = writeln!(s, "%YAML:1.0\n---");
     let _ = writeln!(s, "image_width: {}\nimage_height: {}", c.width, c.height);

@@ -153,7 +153,7 @@ impl World {
     /// world's seed), the traversal's drift and noise, the air temperature of its drive's hour
     /// (from `scene`, [`World::scene`]).
     pub fn sensor(&self, scene: &TraversalScene, trav: &Traversal) -> Sensor {
-        let c = &self.params.camera;
+        let c = &self.params.camera.intrinsics;
         Sensor::new(
             &self.params.sensor,
             &SensorSetup {
@@ -203,7 +203,7 @@ impl World {
         }
         let radiance = render_radiance(self, thermal, scene, trav, frame);
         let counts = sensor.expose(&radiance, trav.frames[frame].t, frame as u64);
-        let c = &self.params.camera;
+        let c = &self.params.camera.intrinsics;
         ThermalFrame::new(c.width, c.height, 16, counts)
     }
 }
