@@ -6,8 +6,7 @@
 //! on 2 cores).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use thermal_vpr::synth::render::render_radiance;
-use thermal_vpr::synth::{SceneKind, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{render_radiance, SceneKind, TimeOfDay, World, WorldParams};
 
 fn frames(c: &mut Criterion) {
     let world = World::generate(&WorldParams::demo(1)).expect("world");

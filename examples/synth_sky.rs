@@ -6,8 +6,7 @@
 //! prints the mean, the 10th and 90th percentiles and the extremes over `frames` frames spread
 //! evenly along the afternoon traversal.
 
-use thermal_vpr::synth::render::sky_fraction;
-use thermal_vpr::synth::{SceneKind, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{sky_fraction, SceneKind, TimeOfDay, World, WorldParams};
 
 fn main() -> thermal_vpr::Result<()> {
     let args: Vec<String> = std::env::args().collect();

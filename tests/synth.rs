@@ -3,10 +3,7 @@
 
 use std::path::Path;
 
-use thermal_vpr::synth::materials::Family;
-use thermal_vpr::synth::scene::Surface;
-use thermal_vpr::synth::sun::sun_at;
-use thermal_vpr::synth::{write_sthereo, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{sun_at, write_sthereo, Family, Surface, TimeOfDay, World, WorldParams};
 use thermal_vpr::ThermalFrame;
 
 fn tiny(seed: u64) -> WorldParams {
@@ -390,7 +387,7 @@ fn the_day_s_conditions_change_the_sky_the_air_and_the_water_as_the_physics_says
     let air = |d: Drive| thermal.snapshot(&d).unwrap().air;
     let rh = |d: Drive| {
         let a = air(d);
-        a.vapour_hpa / thermal_vpr::synth::moisture::saturation_vapour_pressure(a.air_c())
+        a.vapour_hpa / thermal_vpr::synth::saturation_vapour_pressure(a.air_c())
     };
     assert!((rh(fog) - 1.0).abs() < 1e-9);
     assert!(rh(clear) < 0.95);

@@ -4,8 +4,7 @@
 
 use std::path::Path;
 
-use thermal_vpr::synth::render::sky_fraction;
-use thermal_vpr::synth::{write_sthereo, SceneKind, TimeOfDay, World, WorldParams};
+use thermal_vpr::synth::{sky_fraction, write_sthereo, SceneKind, TimeOfDay, World, WorldParams};
 
 fn small_valley(seed: u64, length_m: f64) -> WorldParams {
     let mut p = WorldParams::with_seed(seed);

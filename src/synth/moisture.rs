@@ -72,7 +72,8 @@ pub fn latent_flux(h_c: f64, t_surface_c: f64, e_air_hpa: f64) -> f64 {
     h_c / PSYCHROMETRIC * (saturation_vapour_pressure(t_surface_c) - e_air_hpa)
 }
 
-/// The same in mm (kg/m²) of water per hour (positive = evaporation).
+/// The same in mm (kg/m²) of water per hour (positive = evaporation). Only the tests use it.
+#[cfg(test)]
 pub fn flux_to_mm_per_hour(latent_w_m2: f64) -> f64 {
     latent_w_m2 / LATENT_HEAT * 3600.0
 }

@@ -160,10 +160,10 @@ impl FromStr for TimeOfDay {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SceneKind {
-    /// A town on a street grid ([`super::scene`]).
+    /// A town on a street grid (`scene`).
     #[default]
     Town,
-    /// A two-lane road through a forested valley, like STheReO's Valley ([`super::valley`]).
+    /// A two-lane road through a forested valley, like STheReO's Valley (`valley`).
     Valley,
 }
 

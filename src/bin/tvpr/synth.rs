@@ -6,10 +6,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use thermal_vpr::synth::conditions::parse_drives;
-use thermal_vpr::synth::contact_sheet::{contact_sheet, reference_frames, SheetParams};
 use thermal_vpr::synth::{
-    write_sthereo, Climate, ClimateName, Drive, Progress, SceneKind, World, WorldParams,
+    contact_sheet, parse_drives, reference_frames, write_sthereo, Climate, ClimateName, Drive,
+    Progress, SceneKind, SheetParams, World, WorldParams,
 };
 
 /// Arguments of `tvpr synth`.

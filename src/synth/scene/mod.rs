@@ -23,10 +23,10 @@ mod model;
 mod streets;
 
 pub use model::{
-    Axis, Block, Building, CentreLine, District, FacadeStyle, Lot, Primitive, Shape, Street,
-    Surface, Town, Tree, KERB, PARKING_W,
+    Axis, Building, CentreLine, FacadeStyle, Lot, Primitive, Shape, Street, Surface, Town, Tree,
+    KERB, PARKING_W,
 };
-pub use streets::{cell_of, nearest_street, point_segment_distance, polyline_distance};
+pub use streets::{nearest_street, point_segment_distance, polyline_distance};
 
 use super::rng::{hash, Rng};
 use buildings::{facade_units, place_buildings};

@@ -245,7 +245,7 @@ pub enum Surface {
     Unit,
     /// A closed mass of foliage drawn as an opaque spheroid with a ragged outline: a forested
     /// hillside, the forest's interior or a dense shrub (leaves, sunlit or shaded; see
-    /// [`crate::synth::valley`]).
+    /// `synth::valley`).
     Foliage,
 }
 
