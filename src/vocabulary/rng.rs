@@ -21,7 +21,7 @@ mod tests {
 
     #[test]
     fn child_seeds_differ() {
-        assert_ne!(child_seed(5, 0), child_seed(5, 1));
-        assert_ne!(child_seed(5, 0), child_seed(6, 0));
+        let seeds = [child_seed(5, 0), child_seed(5, 1), child_seed(6, 0)];
+        assert!(seeds[0] != seeds[1] && seeds[0] != seeds[2], "{seeds:x?}");
     }
 }
