@@ -79,6 +79,7 @@ pub mod pipeline;
 mod prefetch;
 pub mod preprocess;
 pub mod progress;
+mod rng;
 pub mod scoring;
 mod stats;
 #[cfg(feature = "synth")]
