@@ -397,7 +397,7 @@ mod tests {
     #[test]
     fn files_that_cannot_be_decoded_are_errors() {
         let p = pipeline();
-        let missing = vec![std::path::PathBuf::from("/nonexistent/frame.png")];
+        let missing = [std::path::PathBuf::from("/nonexistent/frame.png")];
         assert!(matches!(
             p.features_all(&missing[..], Role::Query, &NoProgress),
             Err(Error::Io { .. })
