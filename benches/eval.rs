@@ -16,7 +16,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use thermal_vpr::dataset::Dataset;
 use thermal_vpr::eval::demo::{cached_world, EVAL_PREFIX};
-use thermal_vpr::eval::{NoDemoProgress, Study, StudyResult, VocabularySource};
+use thermal_vpr::eval::{Study, StudyResult, VocabularySource};
 use thermal_vpr::synth::{TimeOfDay, WorldParams};
 use thermal_vpr::vocabulary::Vocabulary;
 use thermal_vpr::NoProgress;
@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
         &WorldParams::demo(1),
         &TimeOfDay::standard(),
         EVAL_PREFIX,
-        &NoDemoProgress,
+        &thermal_vpr::NoProgress,
     )
     .expect("demo world");
     let data = Dataset::open(&dir).expect("dataset");

@@ -19,9 +19,7 @@ use std::time::Instant;
 use thermal_vpr::eval::condition_grid::{
     render_grid_markdown, render_sthereo_markdown, run_grid, run_sthereo_cell, GridConfig,
 };
-use thermal_vpr::eval::demo::DemoProgress;
-use thermal_vpr::progress::{Progress, ProgressEvent};
-use thermal_vpr::synth::Progress as WorldProgress;
+use thermal_vpr::progress::{Progress, ProgressEvent, Stage};
 
 struct Log {
     start: Instant,
@@ -30,6 +28,9 @@ struct Log {
 
 impl Progress for Log {
     fn report(&self, e: &ProgressEvent<'_>) {
+        if e.stage == Stage::WorldFrames && e.done == e.total {
+            self.last.fetch_add(e.total, Ordering::Relaxed);
+        }
         if e.done == e.total {
             eprintln!(
                 "[{:6.0} s] {} {} ({} units)",
@@ -38,24 +39,6 @@ impl Progress for Log {
                 e.stage.name(),
                 e.total
             );
-        }
-    }
-}
-
-impl DemoProgress for Log {
-    fn world(&self, prefix: &str, p: WorldProgress) {
-        match p {
-            WorldProgress::Stage(s) => eprintln!(
-                "[{:6.0} s] {prefix}: {s}",
-                self.start.elapsed().as_secs_f64()
-            ),
-            WorldProgress::Sequence { name, frames } => eprintln!(
-                "[{:6.0} s] {prefix}: {name} ({frames} frames)",
-                self.start.elapsed().as_secs_f64()
-            ),
-            WorldProgress::Frame => {
-                self.last.fetch_add(1, Ordering::Relaxed);
-            }
         }
     }
 }

@@ -7,7 +7,7 @@
 //! cargo run --release --example reproduce_table1 [-- --quick]
 //! ```
 
-use thermal_vpr::eval::{write_outputs, Demo, DemoConfig, NoDemoProgress};
+use thermal_vpr::eval::{write_outputs, Demo, DemoConfig};
 
 fn main() -> thermal_vpr::Result<()> {
     let cache = std::path::Path::new(".cache/demo");
@@ -16,7 +16,7 @@ fn main() -> thermal_vpr::Result<()> {
     } else {
         DemoConfig::standard(cache)
     };
-    let outcome = Demo::new(config)?.run(&NoDemoProgress)?;
+    let outcome = Demo::new(config)?.run(&thermal_vpr::NoProgress)?;
     write_outputs(&outcome.result, &cache.join("report"))?;
     print!("{}", outcome.render());
     println!("\n{:.1} s", outcome.timings.total_s);

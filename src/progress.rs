@@ -32,8 +32,11 @@ pub enum Stage {
     /// Computing APCE between original queries and their translations; `done` counts image
     /// pairs (reported once, at the end).
     Apce,
+    /// Generating a synthetic world's scene (the event's task is the world's sequence
+    /// prefix); `done` is 0 or 1.
+    WorldScene,
     /// The synthetic world's thermal precomputation (surface temperatures over the simulated
-    /// days); `done` is 0 or 1.
+    /// days; the event's task is the sequence prefix); `done` is 0 or 1.
     WorldPrecomputation,
     /// Rendering and writing the frames of one synthetic sequence (the event's task names
     /// it); `done` counts frames.
@@ -52,6 +55,7 @@ impl Stage {
             Self::QueryFeatures => "query features",
             Self::Query => "query",
             Self::Apce => "APCE",
+            Self::WorldScene => "generate the world",
             Self::WorldPrecomputation => "thermal precomputation",
             Self::WorldFrames => "render frames",
         }

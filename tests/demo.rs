@@ -2,7 +2,7 @@
 //! temporary cache, every classical row evaluated, the table checked for sane values (not
 //! exact numbers), and a second run reusing the cached worlds and vocabularies.
 
-use thermal_vpr::eval::{Demo, DemoConfig, NoDemoProgress, VocabularyOrigin};
+use thermal_vpr::eval::{Demo, DemoConfig, VocabularyOrigin};
 
 #[test]
 fn reduced_demo_gives_a_sane_table_and_reuses_its_cache() {
@@ -12,7 +12,7 @@ fn reduced_demo_gives_a_sane_table_and_reuses_its_cache() {
     // A models folder without models: the table must say so.
     config.models_dir = Some(cache.path().join("models"));
     let demo = Demo::new(config).unwrap();
-    let first = demo.run(&NoDemoProgress).unwrap();
+    let first = demo.run(&thermal_vpr::NoProgress).unwrap();
     assert!(!first.timings.world_cached && !first.timings.training_world_cached);
 
     let r = &first.result;
@@ -83,7 +83,7 @@ fn reduced_demo_gives_a_sane_table_and_reuses_its_cache() {
     assert!(!table.contains("paper DBoW"), "{table}");
 
     // Second run: both worlds and every vocabulary come from the cache, same table.
-    let second = demo.run(&NoDemoProgress).unwrap();
+    let second = demo.run(&thermal_vpr::NoProgress).unwrap();
     assert!(second.timings.world_cached && second.timings.training_world_cached);
     assert!(second
         .result

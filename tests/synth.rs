@@ -26,7 +26,7 @@ fn same_seed_gives_byte_identical_frames_and_another_seed_does_not() {
     let dirs: Vec<_> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
     for (d, seed) in dirs.iter().zip([5, 5, 6]) {
         let world = World::generate(&tiny(seed)).unwrap();
-        write_sthereo(&world, d.path(), &times, "synth", &|_| {}).unwrap();
+        write_sthereo(&world, d.path(), &times, "synth", &thermal_vpr::NoProgress).unwrap();
     }
     let (a, b, c) = (
         pngs(dirs[0].path()),
@@ -44,7 +44,14 @@ fn writes_the_sthereo_layout() {
     let dir = tempfile::tempdir().unwrap();
     let world = World::generate(&tiny(2)).unwrap();
     let times = [TimeOfDay::Morning, TimeOfDay::Evening];
-    let summary = write_sthereo(&world, dir.path(), &times, "synthx", &|_| {}).unwrap();
+    let summary = write_sthereo(
+        &world,
+        dir.path(),
+        &times,
+        "synthx",
+        &thermal_vpr::NoProgress,
+    )
+    .unwrap();
     assert_eq!(summary.sequences.len(), 2);
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("world.json")).unwrap()).unwrap();
@@ -116,10 +123,17 @@ fn writes_the_sthereo_layout() {
         );
     }
     // Bad inputs are errors, not panics.
-    assert!(write_sthereo(&world, dir.path(), &[] as &[TimeOfDay], "synth", &|_| {}).is_err());
-    assert!(write_sthereo(&world, dir.path(), &times, "a/b", &|_| {}).is_err());
+    assert!(write_sthereo(
+        &world,
+        dir.path(),
+        &[] as &[TimeOfDay],
+        "synth",
+        &thermal_vpr::NoProgress
+    )
+    .is_err());
+    assert!(write_sthereo(&world, dir.path(), &times, "a/b", &thermal_vpr::NoProgress).is_err());
     let clash = [TimeOfDay::Morning, TimeOfDay::Morning];
-    assert!(write_sthereo(&world, dir.path(), &clash, "s", &|_| {}).is_err());
+    assert!(write_sthereo(&world, dir.path(), &clash, "s", &thermal_vpr::NoProgress).is_err());
 }
 
 #[test]

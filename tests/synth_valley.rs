@@ -33,7 +33,7 @@ fn valley_frames_are_byte_identical_per_seed_and_world_json_records_the_scene() 
         let world = World::generate(&small_valley(seed, 300.0)).unwrap();
         assert!(world.route_length() >= 300.0, "{}", world.route_length());
         assert!(world.town.valley.is_some());
-        write_sthereo(&world, d.path(), &times, "synth", &|_| {}).unwrap();
+        write_sthereo(&world, d.path(), &times, "synth", &thermal_vpr::NoProgress).unwrap();
     }
     let (a, b, c) = (
         pngs(dirs[0].path()),

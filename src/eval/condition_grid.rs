@@ -33,13 +33,14 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::demo::{cached_world, DemoProgress};
+use super::demo::cached_world;
 use super::result::StudyResult;
 use super::row::StudyRow;
 use super::study::{ExtractorChoice, Study, TrainingSet, VocabularySource};
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::features::orb::OrbParams;
+use crate::progress::Progress;
 use crate::synth::{
     Climate, ClimateName, Drive, SceneKind, SkyState, SurfaceState, TimeOfDay, WorldParams,
 };
@@ -245,7 +246,7 @@ impl GridConfig {
         database: &[Drive],
         training: &WorldParams,
         training_drives: &[Drive],
-        progress: &dyn DemoProgress,
+        progress: &dyn Progress,
     ) -> Result<StudyResult> {
         let (dir, _) = cached_world(&self.cache_dir, test, all_drives, prefix, progress)?;
         let train_prefix = format!("{prefix}train");
@@ -357,10 +358,7 @@ pub struct SthereoCellResult {
 pub const STHEREO_PREFIX: &str = "sthereo";
 
 /// Runs the STheReO cell with `config`'s sizes, rows and vocabularies.
-pub fn run_sthereo_cell(
-    config: &GridConfig,
-    progress: &dyn DemoProgress,
-) -> Result<SthereoCellResult> {
+pub fn run_sthereo_cell(config: &GridConfig, progress: &dyn Progress) -> Result<SthereoCellResult> {
     let test = SthereoCell::world(&config.test_world);
     let training = SthereoCell::training_world(&config.training_world);
     let all = SthereoCell::drives();
@@ -493,7 +491,7 @@ fn measures(result: &StudyResult) -> Vec<CellMeasure> {
 }
 
 /// Runs the grid (see the module docs): one world pair and one study per climate.
-pub fn run_grid(config: &GridConfig, progress: &dyn DemoProgress) -> Result<GridResult> {
+pub fn run_grid(config: &GridConfig, progress: &dyn Progress) -> Result<GridResult> {
     let cells = grid_cells();
     let mut out: Vec<Option<CellResult>> = vec![None; cells.len()];
     for climate in ClimateName::ALL {

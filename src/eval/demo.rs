@@ -47,7 +47,8 @@ use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::features::orb::OrbParams;
 use crate::preprocess::TranslatorOptions;
-use crate::synth::{write_sthereo, Drive, Progress, TimeOfDay, World, WorldParams, MODEL_REVISION};
+use crate::progress::{Progress, Stage, StageCounter};
+use crate::synth::{write_sthereo, Drive, TimeOfDay, World, WorldParams, MODEL_REVISION};
 use crate::vocabulary::TrainParams;
 
 /// The classical rows of the demo, in table order.
@@ -247,24 +248,6 @@ impl DemoOutcome {
     }
 }
 
-/// Progress of the demo: world generation (with the world's sequence prefix) and the study.
-pub trait DemoProgress: crate::progress::Progress {
-    /// A step of generating the world whose sequences are named `<prefix>_...`.
-    fn world(&self, prefix: &str, progress: Progress);
-}
-
-/// No progress reports.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NoDemoProgress;
-
-impl crate::progress::Progress for NoDemoProgress {
-    fn report(&self, _: &crate::progress::ProgressEvent<'_>) {}
-}
-
-impl DemoProgress for NoDemoProgress {
-    fn world(&self, _: &str, _: Progress) {}
-}
-
 /// The demo (see the module docs).
 #[derive(Clone, Debug)]
 pub struct Demo {
@@ -313,7 +296,7 @@ impl Demo {
     }
 
     /// Runs the demo (see the module docs).
-    pub fn run(&self, progress: &dyn DemoProgress) -> Result<DemoOutcome> {
+    pub fn run(&self, progress: &dyn Progress) -> Result<DemoOutcome> {
         let c = &self.config;
         let start = Instant::now();
         std::fs::create_dir_all(&c.cache_dir).map_err(|e| Error::io(&c.cache_dir, e))?;
@@ -439,7 +422,7 @@ pub fn cached_world<D: Into<Drive> + Copy>(
     params: &WorldParams,
     drives: &[D],
     prefix: &str,
-    progress: &dyn DemoProgress,
+    progress: &dyn Progress,
 ) -> Result<(PathBuf, bool)> {
     let times = drives;
     let dir = world_dir(cache, params, times, prefix);
@@ -460,10 +443,10 @@ pub fn cached_world<D: Into<Drive> + Copy>(
     }
     std::fs::create_dir_all(&partial).map_err(|e| Error::io(&partial, e))?;
     let generated = (|| {
-        progress.world(prefix, Progress::Stage("generating the town".into()));
+        let scene = StageCounter::start(progress, Some(prefix), Stage::WorldScene, 1);
         let world = World::generate(params)?;
-        let report = |p: Progress| progress.world(prefix, p);
-        write_sthereo(&world, &partial, times, prefix, &report)?;
+        scene.add(1);
+        write_sthereo(&world, &partial, times, prefix, progress)?;
         crate::atomic::write_bytes_atomic(&partial.join("key.txt"), text.as_bytes())
     })();
     if let Err(e) = generated {

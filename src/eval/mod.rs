@@ -27,7 +27,7 @@ pub mod style_selection;
 mod vocab_cache;
 
 pub use apce::{apce, Apce};
-pub use demo::{Demo, DemoConfig, DemoOutcome, DemoProgress, DemoTimings, NoDemoProgress};
+pub use demo::{Demo, DemoConfig, DemoOutcome, DemoTimings};
 pub use output::{write_outputs, OutputFiles};
 pub use paper::{is_sthereo_valley_split, PaperFigures, PAPER_FIGURES};
 pub use pr::{pr_curve, PrCurve, PrPoint};

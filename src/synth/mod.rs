@@ -31,7 +31,7 @@
 //! ```no_run
 //! use thermal_vpr::synth::{write_sthereo, TimeOfDay, World, WorldParams};
 //! let world = World::generate(&WorldParams::demo(7))?;
-//! write_sthereo(&world, "out".as_ref(), &TimeOfDay::standard(), "synth", &|_| {})?;
+//! write_sthereo(&world, "out".as_ref(), &TimeOfDay::standard(), "synth", &thermal_vpr::NoProgress)?;
 //! # Ok::<(), thermal_vpr::Error>(())
 //! ```
 //!
@@ -80,7 +80,7 @@ pub use params::{CameraParams, SceneKind, TimeOfDay, WorldParams};
 pub use render::{render_radiance, sky_fraction, TraversalScene};
 pub use scene::Surface;
 pub use sensor::{Sensor, SensorParams};
-pub use sthereo_writer::{sequence_dir, write_sthereo, Progress, SequenceSummary, WriteSummary};
+pub use sthereo_writer::{sequence_dir, write_sthereo, SequenceSummary, WriteSummary};
 pub use sun::{sun_at, Site, SunState};
 pub use traversal::{FramePose, Traversal};
 pub use weather::Weather;

@@ -30,26 +30,11 @@ use crate::atomic::write_bytes_atomic;
 use crate::dataset::sthereo_writer::{seconds_text, PoseFileKind, SthereoWriter};
 use crate::dataset::ThermalCamera;
 use crate::error::{Error, Result};
+use crate::progress::{Progress, Stage, StageCounter};
 
 use super::conditions::Drive;
 use super::sun::Site;
 use super::world::World;
-
-/// Progress reports of [`write_sthereo`].
-#[derive(Clone, Debug, PartialEq)]
-pub enum Progress {
-    /// A stage started.
-    Stage(String),
-    /// A sequence with `frames` frames started.
-    Sequence {
-        /// Sequence name.
-        name: String,
-        /// Its frame count.
-        frames: usize,
-    },
-    /// One frame was written.
-    Frame,
-}
 
 /// What [`write_sthereo`] wrote.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -122,14 +107,15 @@ fn mkdir(p: &Path) -> Result<()> {
 }
 
 /// Renders and writes one traversal per entry of `drives` (traversal index = position) into
-/// `out`, sequences named `<prefix>_<drive name>` ([`Drive::name`]). `progress` is called
-/// from worker threads.
+/// `out`, sequences named `<prefix>_<drive name>` ([`Drive::name`]). `progress` gets
+/// [`Stage::WorldPrecomputation`] (task: the prefix), then [`Stage::WorldFrames`] per sequence
+/// (task: its name), from worker threads.
 pub fn write_sthereo<D: Into<Drive> + Copy>(
     world: &World,
     out: &Path,
     drives: &[D],
     prefix: &str,
-    progress: &(dyn Fn(Progress) + Sync),
+    progress: &dyn Progress,
 ) -> Result<WriteSummary> {
     let drives: Vec<Drive> = drives.iter().map(|&d| d.into()).collect();
     if drives.is_empty() {
@@ -156,9 +142,10 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
         ));
     }
     mkdir(out)?;
-    progress(Progress::Stage("thermal precomputation".into()));
+    let precomputation = StageCounter::start(progress, Some(prefix), Stage::WorldPrecomputation, 1);
     let t0 = Instant::now();
     let thermal = world.thermal(&drives)?;
+    precomputation.add(1);
     let thermal_seconds = t0.elapsed().as_secs_f64();
     let mut sequences = Vec::new();
     for (k, &drive) in drives.iter().enumerate() {
@@ -175,17 +162,19 @@ pub fn write_sthereo<D: Into<Drive> + Copy>(
             .iter()
             .map(|f| t_start + (f.t * 1e9).round() as i64)
             .collect();
-        progress(Progress::Sequence {
-            name: name.clone(),
-            frames: trav.frames.len(),
-        });
+        let counter = StageCounter::start(
+            progress,
+            Some(&name),
+            Stage::WorldFrames,
+            trav.frames.len() as u64,
+        );
         let t1 = Instant::now();
         (0..trav.frames.len())
             .into_par_iter()
             .try_for_each(|i| -> Result<()> {
                 let frame = world.render_frame(&thermal, &scene, &sensor, &trav, i)?;
                 writer.write_image(stamps[i].into(), &frame)?;
-                progress(Progress::Frame);
+                counter.add(1);
                 Ok(())
             })?;
         let mut pose = String::new();

@@ -45,7 +45,14 @@ pub const RADIUS_M: f64 = 25.0;
 /// afternoon and evening into `dir`.
 pub fn generate(dir: &Path, seed: u64) {
     let world = World::generate(&WorldParams::demo(seed)).expect("world");
-    write_sthereo(&world, dir, &TimeOfDay::standard(), "synth", &|_| {}).expect("write");
+    write_sthereo(
+        &world,
+        dir,
+        &TimeOfDay::standard(),
+        "synth",
+        &thermal_vpr::NoProgress,
+    )
+    .expect("write");
 }
 
 /// Generates `dir` unless it already holds a world (`world.json`).

@@ -8,10 +8,8 @@
 use std::path::PathBuf;
 
 use super::common::parse_device;
-use thermal_vpr::eval::{write_outputs, Demo, DemoConfig, DemoProgress};
+use thermal_vpr::eval::{write_outputs, Demo, DemoConfig};
 use thermal_vpr::preprocess::ExecutionDevice;
-use thermal_vpr::progress::{Progress, ProgressEvent};
-use thermal_vpr::synth::Progress as WorldProgress;
 use thermal_vpr::Result;
 
 use super::eval::Bars;
@@ -61,34 +59,6 @@ enum DemoWorld {
     October,
 }
 
-struct DemoBars(Bars);
-
-impl Progress for DemoBars {
-    fn report(&self, e: &ProgressEvent<'_>) {
-        self.0.report(e);
-    }
-}
-
-impl DemoProgress for DemoBars {
-    fn world(&self, prefix: &str, p: WorldProgress) {
-        match p {
-            WorldProgress::Stage(s) => self.0.show(
-                (Some(format!("{prefix}: {s}")), "world"),
-                format!("{prefix} world: {s}"),
-                0,
-                0,
-            ),
-            WorldProgress::Sequence { name, frames } => self.0.show(
-                (Some(name.clone()), "render"),
-                format!("{name}: render"),
-                frames as u64,
-                0,
-            ),
-            WorldProgress::Frame => self.0.inc(),
-        }
-    }
-}
-
 pub fn run(args: &Args) -> Result<()> {
     let mut config = match args.world {
         DemoWorld::Sthereo => DemoConfig::standard(&args.cache),
@@ -103,9 +73,9 @@ pub fn run(args: &Args) -> Result<()> {
     config.translator.onnxruntime = args.onnxruntime.clone();
     config.translator.device = super::common::device(args.device)?;
     let demo = Demo::new(config)?;
-    let bars = DemoBars(Bars::new(args.quiet));
+    let bars = Bars::new(args.quiet);
     let outcome = demo.run(&bars);
-    bars.0.finish();
+    bars.finish();
     let outcome = outcome?;
     let out = args
         .out

@@ -199,11 +199,6 @@ impl Bars {
         }
         self.bar.set_position(done);
     }
-
-    /// Advances the bar by one.
-    pub fn inc(&self) {
-        self.bar.inc(1);
-    }
 }
 
 impl Progress for Bars {

@@ -6,9 +6,10 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use thermal_vpr::progress::{ProgressEvent, Stage};
 use thermal_vpr::synth::{
     contact_sheet, parse_drives, reference_frames, write_sthereo, Climate, ClimateName, Drive,
-    Progress, SceneKind, SheetParams, World, WorldParams,
+    SceneKind, SheetParams, World, WorldParams,
 };
 
 /// Arguments of `tvpr synth`.
@@ -206,21 +207,17 @@ fn generate(args: &SynthArgs, times: &[Drive]) -> thermal_vpr::Result<()> {
         b
     };
     let bar = Mutex::new(bar);
-    let report = |p: Progress| {
+    let report = |e: &ProgressEvent<'_>| {
         let b = bar.lock().expect("progress bar lock");
-        match p {
-            Progress::Stage(s) => {
-                b.set_message(s);
-                b.set_length(0);
-                b.set_position(0);
-            }
-            Progress::Sequence { name, frames } => {
-                b.set_message(name);
-                b.set_length(frames as u64);
-                b.set_position(0);
-            }
-            Progress::Frame => b.inc(1),
+        let message = match e.task {
+            Some(t) if e.stage == Stage::WorldFrames => t.to_string(),
+            _ => e.stage.name().to_string(),
+        };
+        if b.message() != message {
+            b.set_message(message);
         }
+        b.set_length(e.total);
+        b.set_position(e.done);
     };
     let summary = write_sthereo(&world, &args.out, times, &args.prefix, &report)?;
     bar.lock().expect("progress bar lock").finish_and_clear();
