@@ -9,8 +9,12 @@ pub const DESCRIPTOR_BYTES: usize = 32;
 /// bit `j` of byte `i` is the result of test `8·i + j`.
 ///
 /// The type is 32-byte aligned so that a `Vec<Descriptor>` can be read four `u64` words at a
-/// time; [`hamming`](Self::hamming) compiles to four `popcnt`s.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+/// time; [`hamming`](Self::hamming) compiles to four `popcnt`s. It is plain old data
+/// (`bytemuck::Pod`: `#[repr(C)]` around 32 bytes, no padding, every bit pattern valid), so
+/// descriptor arrays are read from and written to files as bytes.
+#[derive(
+    Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default, bytemuck::Pod, bytemuck::Zeroable,
+)]
 #[repr(C, align(32))]
 pub struct Descriptor(pub [u8; DESCRIPTOR_BYTES]);
 

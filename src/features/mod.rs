@@ -3,10 +3,12 @@
 
 mod descriptor;
 mod extractor;
+pub(crate) mod hamming;
 mod keypoint;
 #[cfg(feature = "opencv")]
 pub mod opencv;
 pub mod orb;
+pub(crate) mod simd;
 
 pub use descriptor::{Descriptor, DESCRIPTOR_BYTES};
 pub use extractor::{Extractor, Features};

@@ -21,8 +21,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::bow::FeatureVector;
 use crate::error::{Error, Result};
+use crate::features::hamming::{with_kernel, Kernel};
 use crate::features::Descriptor;
-use crate::vocabulary::distance::{with_kernel, Kernel};
 
 /// Parameters of the guided matching (module docs give each default's source).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,7 +80,7 @@ pub(crate) struct MatchSide<'a> {
 /// it on insertion and on load).
 ///
 /// The pairing loop runs compiled with the CPU's POPCNT instruction where it has one (the
-/// vocabulary's run-time dispatch, [`Kernel`]): the x86-64 baseline lacks it, and each
+/// crate's Hamming-kernel dispatch, [`Kernel`]): the x86-64 baseline lacks it, and each
 /// Hamming distance is then a bit-twiddling sequence several times slower. The matches do not
 /// depend on it.
 pub(crate) fn search_by_bow(
@@ -98,7 +98,7 @@ fn search_by_bow_with(
     other: &MatchSide<'_>,
     params: &MatchingParams,
 ) -> Vec<(u32, u32)> {
-    let mut matches = with_kernel!(kernel, |K| pair_under_common_nodes(query, other, params));
+    let mut matches = with_kernel!(kernel, |_k| pair_under_common_nodes(query, other, params));
     if params.check_orientation && !matches.is_empty() {
         keep_dominant_rotations(&mut matches, query, other, params.orientation_bins);
     }

@@ -28,10 +28,10 @@
 use rayon::prelude::*;
 
 use super::centroid::BitCounts;
-use super::distance::{with_kernel, Kernel};
-#[cfg(test)]
-use super::distance::{Nearest, Scalar};
 use super::rng::SplitMix64;
+use crate::features::hamming::{with_kernel, Kernel};
+#[cfg(test)]
+use crate::features::hamming::{Nearest, Scalar};
 use crate::features::Descriptor;
 
 /// Descriptors per parallel work item; fixed, so results never depend on the thread count.
@@ -54,7 +54,7 @@ pub(crate) struct Clusters {
 /// Index of the nearest centre (first wins ties) and its distance.
 #[cfg(test)]
 fn nearest(d: &Descriptor, centroids: &[Descriptor]) -> (u32, u32) {
-    let (i, dist) = Scalar::nearest(d, centroids);
+    let (i, dist) = Scalar.nearest(d, centroids);
     (i as u32, dist)
 }
 
@@ -107,7 +107,7 @@ fn seed_d2(descs: &[Descriptor], k: usize, seed: u64, parallel: bool) -> Vec<Des
     let kernel = Kernel::detect();
     let update = |dist: &mut [u32], centre: &Descriptor| -> Vec<u64> {
         let work = |(ds, dc): (&mut [u32], &[Descriptor])| -> u64 {
-            with_kernel!(kernel, |K| {
+            with_kernel!(kernel, |k| {
                 let mut sum = 0u64;
                 for (d, x) in ds.iter_mut().zip(dc) {
                     *d = (*d).min(x.hamming(centre));
@@ -167,10 +167,10 @@ fn assign(
 ) -> usize {
     let kernel = Kernel::detect();
     let work = |(a, d): (&mut [u32], &[Descriptor])| -> usize {
-        with_kernel!(kernel, |K| {
+        with_kernel!(kernel, |k| {
             let mut changed = 0;
             for (slot, x) in a.iter_mut().zip(d) {
-                let c = K::nearest(x, centroids).0 as u32;
+                let c = k.nearest(x, centroids).0 as u32;
                 changed += (*slot != c) as usize;
                 *slot = c;
             }

@@ -16,7 +16,7 @@
 //! In memory the tree is flat and indexed by DBoW2 node id (see the `tree` module): the
 //! descriptors of siblings are contiguous, so a level of the descent reads a few cache lines.
 //! The nearest-child search runs on AVX-512 (VPOPCNTDQ) or POPCNT when the CPU has them,
-//! chosen at run time, with identical results (see the `distance` module), and transforms
+//! chosen at run time, with identical results (see `features::hamming`), and transforms
 //! descend 16 descriptors at a time with prefetching to overlap memory latency.
 //!
 //! ```
@@ -36,7 +36,6 @@
 //! ```
 
 pub(crate) mod centroid;
-pub(crate) mod distance;
 pub mod io;
 pub(crate) mod kmeans;
 pub(crate) mod rng;

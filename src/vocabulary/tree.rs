@@ -20,16 +20,10 @@ use std::ops::Range;
 
 use bytemuck::{Pod, Zeroable};
 
-use super::distance::{with_kernel, Nearest, Scalar};
 use super::storage::Shared;
 use crate::bow::{NodeId, WordId};
+use crate::features::hamming::{with_kernel, Nearest, Scalar};
 use crate::features::Descriptor;
-
-// SAFETY: `Descriptor` is `#[repr(C, align(32))]` around `[u8; 32]`: no padding, and every
-// bit pattern (including all zeros) is a valid value.
-unsafe impl Zeroable for Descriptor {}
-// SAFETY: as above; `Descriptor` is also `Copy` and `'static`.
-unsafe impl Pod for Descriptor {}
 
 /// How a node leads on: its children (internal node) or its word (leaf).
 #[repr(C)]
@@ -163,6 +157,7 @@ impl Tree {
     /// the first child wins ties (DBoW2's strict `<`).
     #[inline(always)]
     fn best_child<K: Nearest>(
+        k: K,
         descs: &[Descriptor],
         links: &[Link],
         node: usize,
@@ -171,16 +166,16 @@ impl Tree {
         let l = links[node];
         let first = l.target as usize;
         let block = &descs[first..first + l.children as usize];
-        first + K::nearest(d, block).0
+        first + k.nearest(d, block).0
     }
 
     /// The leaf reached from the root by descending to the nearest child at every level.
     #[inline(always)]
-    fn descend_with<K: Nearest>(&self, d: &Descriptor) -> NodeId {
+    fn descend_with<K: Nearest>(&self, k: K, d: &Descriptor) -> NodeId {
         let (descs, links) = (self.descriptors(), self.links());
         let mut node = 0usize;
         loop {
-            node = Self::best_child::<K>(descs, links, node, d);
+            node = Self::best_child(k, descs, links, node, d);
             if links[node].children == 0 {
                 return node as NodeId;
             }
@@ -189,7 +184,7 @@ impl Tree {
 
     /// The leaf of one descriptor.
     pub(crate) fn descend(&self, d: &Descriptor) -> NodeId {
-        with_kernel!(Kernel::detect(), |K| self.descend_with::<K>(d))
+        with_kernel!(Kernel::detect(), |k| self.descend_with(k, d))
     }
 
     /// Descends a batch of descriptors together, level by level, prefetching the children of
@@ -199,6 +194,7 @@ impl Tree {
     #[inline(always)]
     fn descend_batch<K: Nearest>(
         &self,
+        k: K,
         batch: &[Descriptor],
         level: u32,
         mut emit: impl FnMut(usize, NodeId, NodeId),
@@ -218,7 +214,7 @@ impl Tree {
             let mut kept = 0;
             for r in 0..n_active {
                 let i = active[r] as usize;
-                let c = Self::best_child::<K>(descs, links, node[i] as usize, &batch[i]);
+                let c = Self::best_child(k, descs, links, node[i] as usize, &batch[i]);
                 if depth <= level {
                     at[i] = c as u32;
                 }
@@ -241,10 +237,10 @@ impl Tree {
         let start = out.len();
         out.resize(start + descs.len(), 0);
         let dst = &mut out[start..];
-        with_kernel!(Kernel::detect(), |K| {
+        with_kernel!(Kernel::detect(), |k| {
             for (b, batch) in descs.chunks(BATCH).enumerate() {
                 let dst = &mut dst[b * BATCH..];
-                self.descend_batch::<K>(batch, 0, |i, leaf, _| {
+                self.descend_batch(k, batch, 0, |i, leaf, _| {
                     dst[i] = self.links()[leaf as usize].target;
                 });
             }
@@ -261,10 +257,10 @@ impl Tree {
         let start = out.len();
         out.resize(start + descs.len(), (0, 0));
         let dst = &mut out[start..];
-        with_kernel!(Kernel::detect(), |K| {
+        with_kernel!(Kernel::detect(), |k| {
             for (b, batch) in descs.chunks(BATCH).enumerate() {
                 let dst = &mut dst[b * BATCH..];
-                self.descend_batch::<K>(batch, level, |i, leaf, node| {
+                self.descend_batch(k, batch, level, |i, leaf, node| {
                     dst[i] = (self.links()[leaf as usize].target, node);
                 });
             }
@@ -277,7 +273,7 @@ impl Tree {
         let mut path = vec![0];
         let mut node = 0usize;
         loop {
-            node = Self::best_child::<Scalar>(descs, links, node, d);
+            node = Self::best_child(Scalar, descs, links, node, d);
             path.push(node as NodeId);
             if links[node].children == 0 {
                 return path;
@@ -289,27 +285,9 @@ impl Tree {
 /// Hints the CPU to fetch the descriptors and links of the children `l` points to.
 #[inline(always)]
 fn prefetch_children(descs: &[Descriptor], links: &[Link], l: Link) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let first = l.target as usize;
-        let n = l.children as usize;
-        let d = descs[first..first + n].as_ptr() as *const i8;
-        let k = links[first..first + n].as_ptr() as *const i8;
-        // SAFETY: prefetching never faults; the pointers are in bounds anyway.
-        unsafe {
-            let mut off = 0;
-            while off < 32 * n {
-                _mm_prefetch(d.add(off), _MM_HINT_T0);
-                off += 64;
-            }
-            _mm_prefetch(d.add(32 * n - 1), _MM_HINT_T0);
-            _mm_prefetch(k, _MM_HINT_T0);
-            _mm_prefetch(k.add(8 * n - 1), _MM_HINT_T0);
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (descs, links, l);
+    let children = l.target as usize..l.target as usize + l.children as usize;
+    crate::prefetch::whole(&descs[children.clone()]);
+    crate::prefetch::whole(&links[children]);
 }
 
 /// Checks the structure (module docs) and returns the number of words.

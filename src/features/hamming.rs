@@ -1,9 +1,12 @@
-//! Nearest-descriptor kernels with run-time CPU dispatch.
+//! Hamming-distance kernels with run-time CPU dispatch: the crate's one definition, used by
+//! the vocabulary (training, transforms) and by loop closure's guided matching.
 //!
-//! The hot loops of training (assigning descriptors to the nearest of k centres) and of
+//! [`Descriptor::hamming`] is the portable distance (four `u64::count_ones`). The hot loops of training (assigning descriptors to the nearest of k centres) and of
 //! transforms (choosing the nearest of a node's children at every level) both reduce to: the
 //! index of the descriptor at minimum Hamming distance in a short contiguous block, the first
-//! one winning ties. Three implementations, chosen once per process from the CPU's features:
+//! one winning ties. Three implementations, chosen from the CPU's features by
+//! [`Kernel::detect`] (std caches the detection); the vector ones hold the
+//! [`simd`](super::simd) token that proves their features:
 //!
 //! - `Avx512` (x86-64 with AVX-512F and AVX512-VPOPCNTDQ): eight candidates per step, two
 //!   per 512-bit register; `vpxorq` + `vpopcntq` give 64-bit word counts, which two
@@ -17,23 +20,27 @@
 //! - `Portable`: four `u64::count_ones` per candidate; every other target.
 //!
 //! All three return the same index for the same input (tested below), so vocabularies and
-//! vectors never depend on the machine.
+//! vectors never depend on the machine. [`with_kernel!`] runs a block of code compiled with
+//! the chosen kernel's target features (the `Popcnt` kernel is that alone: the portable loop
+//! under POPCNT).
 
+use super::simd::{Avx512Token, PopcntToken};
 use crate::features::Descriptor;
 
 /// Chooses among a block of candidates.
-pub(crate) trait Nearest {
+pub(crate) trait Nearest: Copy {
     /// Index of the candidate at minimum Hamming distance from `q` (first on ties) and that
     /// distance; `(0, u32::MAX)` for an empty block.
-    fn nearest(q: &Descriptor, block: &[Descriptor]) -> (usize, u32);
+    fn nearest(self, q: &Descriptor, block: &[Descriptor]) -> (usize, u32);
 }
 
 /// The portable kernel (compiled with whatever target features its caller has).
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Scalar;
 
 impl Nearest for Scalar {
     #[inline(always)]
-    fn nearest(q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
+    fn nearest(self, q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
         let mut best = u32::MAX;
         let mut best_i = 0;
         for (i, c) in block.iter().enumerate() {
@@ -47,34 +54,27 @@ impl Nearest for Scalar {
     }
 }
 
-/// The kernel chosen for this CPU.
+/// The kernel chosen for this CPU. The vector variants hold the token that proves their
+/// features, so only [`Kernel::detect`] (or a caller holding a token) can name them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Kernel {
     /// See the module docs.
     Portable,
     /// See the module docs.
-    #[cfg(target_arch = "x86_64")]
-    Popcnt,
+    Popcnt(PopcntToken),
     /// See the module docs.
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
+    Avx512(Avx512Token),
 }
 
 impl Kernel {
     /// The fastest kernel this CPU supports (feature detection is cached by `std`).
     #[inline]
     pub(crate) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512vpopcntdq")
-                && std::is_x86_feature_detected!("popcnt")
-            {
-                return Kernel::Avx512;
-            }
-            if std::is_x86_feature_detected!("popcnt") {
-                return Kernel::Popcnt;
-            }
+        if let Some(t) = Avx512Token::detect() {
+            return Kernel::Avx512(t);
+        }
+        if let Some(t) = PopcntToken::detect() {
+            return Kernel::Popcnt(t);
         }
         Kernel::Portable
     }
@@ -83,52 +83,33 @@ impl Kernel {
     #[cfg(test)]
     pub(crate) fn available() -> Vec<Self> {
         let mut v = vec![Kernel::Portable];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("popcnt") {
-                v.push(Kernel::Popcnt);
-            }
-            if Kernel::detect() == Kernel::Avx512 {
-                v.push(Kernel::Avx512);
-            }
-        }
+        v.extend(PopcntToken::detect().map(Kernel::Popcnt));
+        v.extend(Avx512Token::detect().map(Kernel::Avx512));
         v
     }
 }
 
-/// Runs `$body` with `$K` bound to the kernel type for `$kernel`, inside a function compiled
-/// with that kernel's target features. `$body` must be `#[inline(always)]` code generic over
-/// `$K: Nearest`.
+/// Runs `$body` with `$k` bound to a value of the kernel type for `$kernel` (implementing
+/// [`Nearest`]), inside a function compiled with that kernel's target features. `$body` must
+/// be `#[inline(always)]` code generic over `K: Nearest`.
 macro_rules! with_kernel {
-    ($kernel:expr, |$K:ident| $body:expr) => {{
+    ($kernel:expr, |$k:ident| $body:expr) => {{
         #[allow(unused_imports)]
-        use $crate::vocabulary::distance::{Kernel, Nearest, Scalar};
+        use $crate::features::hamming::{Kernel, Nearest, Scalar};
         match $kernel {
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => {
-                #[target_feature(enable = "avx512f,avx512vpopcntdq,popcnt")]
-                unsafe fn run<F: FnOnce() -> R, R>(f: F) -> R {
-                    f()
-                }
-                #[allow(unused)]
-                type $K = $crate::vocabulary::distance::x86::Avx512;
-                // SAFETY: `Kernel::Avx512` is only returned when the CPU has these features.
-                unsafe { run(|| $body) }
+            Kernel::Avx512(token) => {
+                #[allow(unused_variables)]
+                let $k = $crate::features::hamming::Avx512(token);
+                token.run(|| $body)
             }
-            #[cfg(target_arch = "x86_64")]
-            Kernel::Popcnt => {
-                #[target_feature(enable = "popcnt")]
-                unsafe fn run<F: FnOnce() -> R, R>(f: F) -> R {
-                    f()
-                }
-                #[allow(unused)]
-                type $K = Scalar;
-                // SAFETY: `Kernel::Popcnt` is only returned when the CPU has POPCNT.
-                unsafe { run(|| $body) }
+            Kernel::Popcnt(token) => {
+                #[allow(unused_variables)]
+                let $k = Scalar;
+                token.run(|| $body)
             }
             Kernel::Portable => {
-                #[allow(unused)]
-                type $K = Scalar;
+                #[allow(unused_variables)]
+                let $k = Scalar;
                 $body
             }
         }
@@ -136,31 +117,46 @@ macro_rules! with_kernel {
 }
 pub(crate) use with_kernel;
 
+/// The AVX-512F + VPOPCNTDQ kernel; only a holder of an [`Avx512Token`] can make one.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Avx512(pub(crate) Avx512Token);
+
+impl Nearest for Avx512 {
+    #[inline(always)]
+    fn nearest(self, q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `self.0` proves AVX-512F and VPOPCNTDQ; the kernel reads only `q` and
+            // the `block.len()` descriptors of `block` (masked loads for a partial step).
+            unsafe { x86::nearest_avx512(self.0, q, block) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Scalar.nearest(q, block)
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
-pub(crate) mod x86 {
+mod x86 {
     //! The AVX-512 kernel.
     use std::arch::x86_64::*;
 
-    use super::Nearest;
+    use crate::features::simd::Avx512Token;
     use crate::features::Descriptor;
 
-    /// AVX-512F + VPOPCNTDQ kernel; only used after [`Kernel::detect`](super::Kernel::detect)
-    /// found both.
-    pub(crate) struct Avx512;
-
-    impl Nearest for Avx512 {
-        #[inline(always)]
-        fn nearest(q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
-            // SAFETY: this type is only named inside `with_kernel!`'s AVX-512 arm, which runs
-            // after feature detection.
-            unsafe { nearest_avx512(q, block) }
-        }
-    }
-
-    /// See the module docs of `distance`.
+    /// See the module docs. Reads `q` (one aligned 32-byte load: `Descriptor` is
+    /// `align(32)`) and, per step of eight candidates, only the `4 · min(8, left)` words of
+    /// the candidates left (masked loads), so it stays inside `block`.
+    ///
+    /// # Safety
+    /// None beyond holding the token (which proves AVX-512F and VPOPCNTDQ); the function is
+    /// `unsafe` only because it is compiled with those features.
     #[target_feature(enable = "avx512f,avx512vpopcntdq")]
     #[inline]
-    unsafe fn nearest_avx512(q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
+    pub(super) unsafe fn nearest_avx512(
+        _: Avx512Token,
+        q: &Descriptor,
+        block: &[Descriptor],
+    ) -> (usize, u32) {
         let qv = _mm512_broadcast_i64x4(_mm256_load_si256(q.0.as_ptr() as *const __m256i));
         let lo = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13);
         let hi = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
@@ -181,7 +177,8 @@ pub(crate) mod x86 {
                 } else {
                     0
                 };
-                _mm512_maskz_loadu_epi64(m, p.add(8 * j))
+                // `wrapping_add`: the address of a fully masked load may lie past `block`.
+                _mm512_maskz_loadu_epi64(m, p.wrapping_add(8 * j))
             };
             let a = _mm512_popcnt_epi64(_mm512_xor_si512(load(0), qv));
             let b = _mm512_popcnt_epi64(_mm512_xor_si512(load(1), qv));
@@ -218,7 +215,7 @@ mod tests {
     use super::*;
 
     fn nearest_with(kernel: Kernel, q: &Descriptor, block: &[Descriptor]) -> (usize, u32) {
-        with_kernel!(kernel, |K| K::nearest(q, block))
+        with_kernel!(kernel, |k| k.nearest(q, block))
     }
 
     #[test]
@@ -250,7 +247,7 @@ mod tests {
                 } else {
                     Descriptor(std::array::from_fn(|i| (rnd() >> (i % 8)) as u8))
                 };
-                let want = Scalar::nearest(&q, &block);
+                let want = Scalar.nearest(&q, &block);
                 for k in Kernel::available() {
                     assert_eq!(nearest_with(k, &q, &block), want, "{k:?}, {len} candidates");
                 }
