@@ -14,6 +14,7 @@
 //! plane's reflected margin, as in OpenCV.
 
 use super::plane::Plane;
+use crate::features::simd::Avx2FmaToken;
 
 /// Kernel half-width.
 pub(crate) const RADIUS: usize = 3;
@@ -55,11 +56,17 @@ pub(crate) struct BlurScratch {
 
 /// Writes into `dst` (given `src`'s geometry) the smoothed pixels of `src` inside `rect`, and
 /// `src`'s own pixels where `rect` reaches into the margin (OpenCV blurs the level only). Other
-/// pixels of `dst` are left unspecified.
-pub(crate) fn blur_region(src: &Plane, dst: &mut Plane, rect: Rect, scratch: &mut BlurScratch) {
-    dst.reshape(src.width, src.height, src.border);
-    let b = src.border as isize;
-    let (w, h) = (src.width as isize, src.height as isize);
+/// pixels of `dst` are left unspecified. With `avx2_fma` the vector path runs (same pixels).
+pub(crate) fn blur_region(
+    src: &Plane,
+    dst: &mut Plane,
+    rect: Rect,
+    scratch: &mut BlurScratch,
+    avx2_fma: Option<Avx2FmaToken>,
+) {
+    dst.reshape(src.width(), src.height(), src.border());
+    let b = src.border() as isize;
+    let (w, h) = (src.width() as isize, src.height() as isize);
     let rect = Rect {
         x0: rect.x0.max(-b),
         y0: rect.y0.max(-b),
@@ -78,20 +85,24 @@ pub(crate) fn blur_region(src: &Plane, dst: &mut Plane, rect: Rect, scratch: &mu
     if inner != rect {
         for y in rect.y0..rect.y1 {
             let (i, j) = (src.index(rect.x0, y), src.index(rect.x1, y));
-            dst.data[i..j].copy_from_slice(&src.data[i..j]);
+            dst.data_mut()[i..j].copy_from_slice(&src.data()[i..j]);
         }
     }
     if inner.x0 >= inner.x1 || inner.y0 >= inner.y1 {
         return;
     }
-    debug_assert!(src.border >= RADIUS);
+    debug_assert!(src.border() >= RADIUS);
     let g = kernel();
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: AVX2 and FMA are available; the window plus the radius lies inside the plane.
-        unsafe { avx2::blur(src, dst, inner, &g, scratch) };
+    if let Some(token) = avx2_fma {
+        // SAFETY: `token` proves AVX2 and FMA; `dst` was given `src`'s geometry at the top of
+        // this function and `inner` is non-empty (checked just above) and clamped to
+        // `0..width × 0..height`: `avx2::blur`'s bound.
+        unsafe { avx2::blur(token, src, dst, inner, &g, scratch) };
         return;
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2_fma;
     blur_scalar(src, dst, inner, &g, scratch);
 }
 
@@ -115,7 +126,7 @@ fn blur_scalar(src: &Plane, dst: &mut Plane, r: Rect, g: &[f32; 7], scratch: &mu
         for (x, out) in line.iter_mut().enumerate() {
             let mut s = 0.0f32;
             for (k, &gk) in g.iter().enumerate() {
-                s = fma(f32::from(src.data[base + x + k]), gk, s);
+                s = fma(f32::from(src.data()[base + x + k]), gk, s);
             }
             *out = s;
         }
@@ -128,7 +139,7 @@ fn blur_scalar(src: &Plane, dst: &mut Plane, r: Rect, g: &[f32; 7], scratch: &mu
             for k in 1..=RADIUS {
                 s = fma(g[3 + k], line(3 + k)[x] + line(3 - k)[x], s);
             }
-            dst.data[out + x] = s.round_ties_even().clamp(0.0, 255.0) as u8;
+            dst.data_mut()[out + x] = s.round_ties_even().clamp(0.0, 255.0) as u8;
         }
     }
 }
@@ -137,14 +148,20 @@ fn blur_scalar(src: &Plane, dst: &mut Plane, r: Rect, g: &[f32; 7], scratch: &mu
 mod avx2 {
     use super::{BlurScratch, Plane};
     use super::{Rect, RADIUS};
+    use crate::features::simd::Avx2FmaToken;
     use std::arch::x86_64::*;
 
     /// The vector version of `blur_scalar`: 8 pixels per step, a ring of 7 row-filtered lines.
     ///
     /// # Safety
-    /// AVX2 and FMA must be available and the window plus the radius must lie in the plane.
+    /// `r` is non-empty and inside the interior of `dst`
+    /// (`0 ≤ r.x0 < r.x1 ≤ dst.width()`, `0 ≤ r.y0 < r.y1 ≤ dst.height()`): the unchecked
+    /// 8-byte stores write the pixels of `r` only. The reads of `src` (the window plus the
+    /// radius) go through checked slices, and the unchecked loads from `scratch` stay inside
+    /// the lengths it is resized to here. (AVX2 and FMA are proven by the token.)
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn blur(
+        _: Avx2FmaToken,
         src: &Plane,
         dst: &mut Plane,
         r: Rect,
@@ -171,7 +188,7 @@ mod avx2 {
             let base = src.index(r.x0 - RADIUS as isize, y);
             let n = width + 2 * RADIUS;
             let s = &mut scratch.source;
-            let px = &src.data[base..base + n];
+            let px = &src.data()[base..base + n];
             let mut x = 0;
             while x + 8 <= n {
                 let bytes = _mm_loadl_epi64(px.as_ptr().add(x) as *const __m128i);
@@ -220,7 +237,10 @@ mod avx2 {
                 let lo = _mm256_castsi256_si128(b8);
                 let hi = _mm256_extracti128_si256::<1>(b8);
                 let bytes = _mm_unpacklo_epi32(lo, hi);
-                _mm_storel_epi64(dst.data.as_mut_ptr().add(out + x) as *mut __m128i, bytes);
+                _mm_storel_epi64(
+                    dst.data_mut().as_mut_ptr().add(out + x) as *mut __m128i,
+                    bytes,
+                );
                 x += 8;
             }
             while x < width {
@@ -229,7 +249,7 @@ mod avx2 {
                 for k in 1..=RADIUS {
                     s = g[3 + k].mul_add(v(3 + k) + v(3 - k), s);
                 }
-                dst.data[out + x] = s.round_ties_even().clamp(0.0, 255.0) as u8;
+                dst.data_mut()[out + x] = s.round_ties_even().clamp(0.0, 255.0) as u8;
                 x += 1;
             }
         }
@@ -267,7 +287,13 @@ mod tests {
             x1: 40,
             y1: 30,
         };
-        blur_region(&p, &mut out, all, &mut BlurScratch::default());
+        blur_region(
+            &p,
+            &mut out,
+            all,
+            &mut BlurScratch::default(),
+            Avx2FmaToken::detect(),
+        );
         assert!((0..30).all(|y| out.row(y).iter().all(|&v| v == 77)));
 
         let (w, h) = (61, 37);
@@ -286,20 +312,22 @@ mod tests {
         blur_scalar(&p, &mut b, r, &kernel(), &mut BlurScratch::default());
         let mut results = vec![("dispatch", {
             let mut a = Plane::default();
-            blur_region(&p, &mut a, r, &mut BlurScratch::default());
+            blur_region(
+                &p,
+                &mut a,
+                r,
+                &mut BlurScratch::default(),
+                Avx2FmaToken::detect(),
+            );
             a
         })];
         #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                let mut a = Plane::default();
-                a.reshape(w, h, 8);
-                // SAFETY: features checked; the rectangle plus the radius is inside the plane.
-                unsafe { avx2::blur(&p, &mut a, r, &kernel(), &mut BlurScratch::default()) };
-                results.push(("avx2", a));
-            }
+        if let Some(token) = Avx2FmaToken::detect() {
+            let mut a = Plane::default();
+            a.reshape(w, h, 8);
+            // SAFETY: `token` proves the features; `r` is non-empty and inside `a`'s interior.
+            unsafe { avx2::blur(token, &p, &mut a, r, &kernel(), &mut BlurScratch::default()) };
+            results.push(("avx2", a));
         }
         for (name, a) in &results {
             for y in 1..35 {
@@ -320,7 +348,13 @@ mod tests {
             x1: 24,
             y1: 24,
         };
-        blur_region(&p, &mut out, all, &mut BlurScratch::default());
+        blur_region(
+            &p,
+            &mut out,
+            all,
+            &mut BlurScratch::default(),
+            Avx2FmaToken::detect(),
+        );
         let g = kernel();
         for (x, y) in [(0isize, 0isize), (5, 7), (23, 23), (12, 1)] {
             let mut s = 0.0f64;
@@ -348,7 +382,13 @@ mod tests {
             x1: 35,
             y1: 35,
         };
-        blur_region(&p, &mut out, r, &mut BlurScratch::default());
+        blur_region(
+            &p,
+            &mut out,
+            r,
+            &mut BlurScratch::default(),
+            Avx2FmaToken::detect(),
+        );
         assert_eq!(out.at(-3, 4), p.at(-3, 4));
         assert_eq!(out.at(4, 32), p.at(4, 32));
     }

@@ -12,6 +12,7 @@
 
 use super::pattern::BIT_PATTERN_31;
 use super::plane::Plane;
+use crate::features::simd::Avx2Token;
 use crate::features::Descriptor;
 
 /// Cosine and sine of an angle in degrees, computed as OpenCV's ORB does.
@@ -21,27 +22,53 @@ pub(crate) fn rotation(angle_deg: f32) -> (f32, f32) {
     ((f64::from(rad)).cos() as f32, (f64::from(rad)).sin() as f32)
 }
 
+/// A bound on each coordinate of a rotated test point: the pattern's coordinates lie in
+/// `-13..=12` and `|cos θ|, |sin θ| ≤ 1`, so `|px·cos θ − py·sin θ| ≤ 26`, and rounding to
+/// single precision and then to an integer cannot leave `[−26, 26]` (26 is representable).
+/// (The true reach, `round(13·√2) = 18`, needs the rotation to be a rotation; this bound does
+/// not, so the vector path's bound check is a local fact.)
+const ROTATED_REACH: usize = 26;
+
 /// The descriptor of the keypoint at `(x, y)` with angle `angle_deg` (degrees) on the smoothed
-/// level `plane`; every rotated test point (at most 19 pixels away) must lie in the plane.
-pub(crate) fn describe(plane: &Plane, x: usize, y: usize, angle_deg: f32) -> Descriptor {
+/// level `plane`; every rotated test point (at most 18 pixels away) must lie in the plane.
+/// With `avx2`, keypoints whose `ROTATED_REACH` square (and 3 bytes more to the right) lies
+/// in the buffer take the vector path, the others the scalar one (same bits).
+pub(crate) fn describe(
+    plane: &Plane,
+    x: usize,
+    y: usize,
+    angle_deg: f32,
+    avx2: Option<Avx2Token>,
+) -> Descriptor {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is available; the caller keeps the patch inside the plane, and the
-        // plane's tail slack covers the 3 bytes each 32-bit gather reads past a pixel.
-        return unsafe { avx2::describe(plane, x, y, angle_deg) };
+    if let Some(token) = avx2 {
+        let (a, b) = rotation(angle_deg);
+        let r = ROTATED_REACH;
+        // `abs() <= 1` also rejects NaN (from an infinite or NaN angle).
+        if a.abs() <= 1.0
+            && b.abs() <= 1.0
+            && plane.stride() <= avx2::MAX_STRIDE
+            && plane.holds(x, y, r, r, r + 3, r)
+        {
+            // SAFETY: `token` proves AVX2, and the conditions just checked are exactly
+            // `avx2::describe`'s bound.
+            return unsafe { avx2::describe(token, plane, x, y, (a, b)) };
+        }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     describe_scalar(plane, x, y, angle_deg)
 }
 
 fn describe_scalar(plane: &Plane, x: usize, y: usize, angle_deg: f32) -> Descriptor {
     let (a, b) = rotation(angle_deg);
     let center = plane.index(x as isize, y as isize) as isize;
-    let stride = plane.stride as isize;
+    let stride = plane.stride() as isize;
     let value = |px: i8, py: i8| {
         let (px, py) = (f32::from(px), f32::from(py));
         let rx = (px * a - py * b).round_ties_even() as isize;
         let ry = (px * b + py * a).round_ties_even() as isize;
-        plane.data[(center + ry * stride + rx) as usize]
+        plane.data()[(center + ry * stride + rx) as usize]
     };
     let mut out = [0u8; 32];
     for (i, t) in BIT_PATTERN_31.iter().enumerate() {
@@ -54,10 +81,15 @@ fn describe_scalar(plane: &Plane, x: usize, y: usize, angle_deg: f32) -> Descrip
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{rotation, BIT_PATTERN_31};
+    use super::{BIT_PATTERN_31, ROTATED_REACH};
     use crate::features::orb::plane::Plane;
+    use crate::features::simd::Avx2Token;
     use crate::features::Descriptor;
     use std::arch::x86_64::*;
+
+    /// The largest stride for which the 32-bit offsets `iy · stride + ix` (`|ix|, |iy| ≤ 26`)
+    /// cannot overflow.
+    pub(super) const MAX_STRIDE: usize = (i32::MAX as usize - ROTATED_REACH) / ROTATED_REACH;
 
     /// The pattern split into the first and second points of each test, as floats.
     struct Split {
@@ -88,14 +120,28 @@ mod avx2 {
     /// Eight tests per step: rotate, round (the default MXCSR mode is round-half-even),
     /// gather both points' pixels, compare, and take the sign bits as one descriptor byte.
     ///
+    /// `(a, b)` are `rotation(angle)`: `(cos θ, sin θ)`.
+    ///
     /// # Safety
-    /// AVX2 must be available; all rotated points, plus 3 bytes, must lie in the plane buffer.
+    /// `|a| ≤ 1`, `|b| ≤ 1`, `plane.stride() ≤ MAX_STRIDE` and
+    /// `plane.holds(x, y, R, R, R + 3, R)` with `R = ROTATED_REACH`: then every rotated test
+    /// point lies within `R` of `(x, y)` in both coordinates, its 32-bit offset does not
+    /// overflow, and each 4-byte gather (a pixel and the 3 bytes after it) stays in the buffer.
+    /// (AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn describe(plane: &Plane, x: usize, y: usize, angle_deg: f32) -> Descriptor {
-        let (a, b) = rotation(angle_deg);
+    pub(super) unsafe fn describe(
+        _: Avx2Token,
+        plane: &Plane,
+        x: usize,
+        y: usize,
+        (a, b): (f32, f32),
+    ) -> Descriptor {
         let (va, vb) = (_mm256_set1_ps(a), _mm256_set1_ps(b));
-        let stride = _mm256_set1_epi32(plane.stride as i32);
-        let center = plane.data.as_ptr().add(plane.index(x as isize, y as isize)) as *const i32;
+        let stride = _mm256_set1_epi32(plane.stride() as i32);
+        let center = plane
+            .data()
+            .as_ptr()
+            .add(plane.index(x as isize, y as isize)) as *const i32;
         let low = _mm256_set1_epi32(0xff);
         let offsets = |px: &[f32; 256], py: &[f32; 256], j: usize| {
             let px = _mm256_loadu_ps(px.as_ptr().add(8 * j));
@@ -140,7 +186,7 @@ mod tests {
         for angle in [0.0f32, 12.5, 45.0, 90.0, 133.3, 200.0, 359.9] {
             for (x, y) in [(40, 40), (20, 25), (60, 59)] {
                 assert_eq!(
-                    describe(&p, x, y, angle),
+                    describe(&p, x, y, angle, Avx2Token::detect()),
                     describe_scalar(&p, x, y, angle),
                     "{angle} at ({x},{y})"
                 );
@@ -166,12 +212,12 @@ mod tests {
         q.load(&rot, w, h, 24, 24);
         for angle in [0.0f32, 30.0, 77.0] {
             let (x, y) = (31usize, 29usize);
-            let d0 = describe(&p, x, y, angle);
-            let d1 = describe(&q, h - 1 - y, x, angle + 90.0);
+            let d0 = describe(&p, x, y, angle, Avx2Token::detect());
+            let d1 = describe(&q, h - 1 - y, x, angle + 90.0, Avx2Token::detect());
             assert!(d0.hamming(&d1) <= 2, "{angle}: {}", d0.hamming(&d1));
         }
-        let d0 = describe(&p, 31, 29, 0.0);
-        let d1 = describe(&q, h - 1 - 29, 31, 90.0);
+        let d0 = describe(&p, 31, 29, 0.0, Avx2Token::detect());
+        let d1 = describe(&q, h - 1 - 29, 31, 90.0, Avx2Token::detect());
         assert_eq!(d0, d1);
     }
 
@@ -183,7 +229,7 @@ mod tests {
         let px: Vec<u8> = (0..w * h).map(|i| (i % w * 5) as u8).collect();
         let mut p = Plane::default();
         p.load(&px, w, h, 24, 24);
-        let d = describe(&p, 24, 24, 0.0);
+        let d = describe(&p, 24, 24, 0.0, Avx2Token::detect());
         for (i, t) in BIT_PATTERN_31.iter().enumerate() {
             assert_eq!(d.bit(i), t[0] < t[2], "test {i}");
         }

@@ -18,6 +18,7 @@
 //! than the score of each of its 8 neighbours, non-corners counting as 0.
 
 use super::plane::Plane;
+use crate::features::simd::Avx2Token;
 
 /// Offsets `(dx, dy)` of the 16 circle pixels, in circular order (OpenCV's `makeOffsets`).
 pub(crate) const CIRCLE: [(isize, isize); 16] = [
@@ -83,10 +84,10 @@ impl ScoreMap {
 /// `M(p)` of the pixel at buffer index `i` (see the module documentation).
 #[inline]
 fn arc_strength(plane: &Plane, i: usize) -> u8 {
-    let v = plane.data[i];
-    let stride = plane.stride as isize;
+    let v = plane.data()[i];
+    let stride = plane.stride() as isize;
     let ring: [u8; 16] = std::array::from_fn(|k| {
-        plane.data[(i as isize + CIRCLE[k].1 * stride + CIRCLE[k].0) as usize]
+        plane.data()[(i as isize + CIRCLE[k].1 * stride + CIRCLE[k].0) as usize]
     });
     let mut best = 0u8;
     for bright in [true, false] {
@@ -111,27 +112,33 @@ fn arc_strength(plane: &Plane, i: usize) -> u8 {
 /// Runs FAST over the pixels `x0..x1 × y0..y1` of `plane` (which must keep the circle inside
 /// the plane buffer: a 3-pixel margin or interior): every pixel with `M > threshold` gets its
 /// score written to `map` (level-sized, zero) and is appended to `corners` in row-major order.
+/// With `avx2`, rows of at least 32 pixels whose circles (and the vector loads' overhang)
+/// lie in the buffer take the vector path, the others the scalar one (same corners).
 pub(crate) fn detect(
     plane: &Plane,
     (x0, y0, x1, y1): (usize, usize, usize, usize),
     threshold: u8,
     map: &mut ScoreMap,
     corners: &mut Vec<Corner>,
+    avx2: Option<Avx2Token>,
 ) {
     corners.clear();
     if x0 >= x1 || y0 >= y1 {
         return;
     }
-    debug_assert!(plane.border >= 3 || (x0 >= 3 && y0 >= 3));
-    #[cfg(target_arch = "x86_64")]
-    if x1 - x0 >= 32 && std::arch::is_x86_feature_detected!("avx2") {
-        for y in y0..y1 {
-            // SAFETY: AVX2 is available; the row segment and its circle lie inside the plane.
-            unsafe { avx2::row(plane, y, x0, x1, threshold, map, corners) };
-        }
-        return;
-    }
+    debug_assert!(plane.border() >= 3 || (x0 >= 3 && y0 >= 3));
     for y in y0..y1 {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(token) = avx2 {
+            // One check per row (hundreds of pixels).
+            if x1 - x0 >= 32 && plane.holds(x0, y, 3, 3, x1 - x0 + 2, 3) {
+                // SAFETY: `token` proves AVX2, and the check just made is `avx2::row`'s bound.
+                unsafe { avx2::row(token, plane, y, x0, x1, threshold, map, corners) };
+                continue;
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = avx2;
         row_scalar(plane, y, x0, x1, threshold, map, corners);
     }
 }
@@ -145,14 +152,14 @@ fn row_scalar(
     map: &mut ScoreMap,
     corners: &mut Vec<Corner>,
 ) {
-    let stride = plane.stride as isize;
+    let stride = plane.stride() as isize;
     let compass = [3 * stride, 3, -3 * stride, -3];
     for x in x0..x1 {
         let i = plane.index(x as isize, y as isize);
-        let v = plane.data[i];
+        let v = plane.data()[i];
         // Compass pre-test: a 9-arc contains two adjacent compass pixels of the same side.
         let (hi, lo) = (v.saturating_add(threshold), v.saturating_sub(threshold));
-        let px = |k: usize| plane.data[(i as isize + compass[k]) as usize];
+        let px = |k: usize| plane.data()[(i as isize + compass[k]) as usize];
         let (c0, c1, c2, c3) = (px(0), px(1), px(2), px(3));
         let b = |c: u8| c > hi;
         let d = |c: u8| c < lo;
@@ -200,16 +207,21 @@ pub(crate) fn nonmax_suppression(map: &ScoreMap, corners: &[Corner], out: &mut V
 mod avx2 {
     use super::{Corner, ScoreMap, CIRCLE};
     use crate::features::orb::plane::Plane;
+    use crate::features::simd::Avx2Token;
     use std::arch::x86_64::*;
 
     /// One row of [`super::detect`], 32 pixels per step; the last step overlaps the previous
     /// one and masks the pixels already done. Needs `x1 - x0 >= 32`.
     ///
     /// # Safety
-    /// AVX2 must be available and the circle of every pixel of the segment must lie inside the
-    /// plane buffer.
+    /// `x1 − x0 ≥ 32` and `plane.holds(x0, y, 3, 3, x1 − x0 + 2, 3)`: the blocks start at
+    /// `x0 ..= x1 − 32` and load 32 bytes at offsets of at most 3 rows and 3 columns from each
+    /// start, so they read bytes `x0 − 3 ..= x1 + 2` of rows `y − 3 ..= y + 3`. (AVX2 is proven
+    /// by the token; the writes to `map` and `corners` are checked.)
+    #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn row(
+        _: Avx2Token,
         plane: &Plane,
         y: usize,
         x0: usize,
@@ -219,8 +231,8 @@ mod avx2 {
         corners: &mut Vec<Corner>,
     ) {
         debug_assert!(x1 - x0 >= 32);
-        let stride = plane.stride as isize;
-        let base = plane.data.as_ptr();
+        let stride = plane.stride() as isize;
+        let base = plane.data().as_ptr();
         let offsets: [isize; 16] = std::array::from_fn(|k| CIRCLE[k].1 * stride + CIRCLE[k].0);
         let flip = _mm256_set1_epi8(i8::MIN);
         let t = _mm256_set1_epi8(threshold as i8);
@@ -423,7 +435,14 @@ mod tests {
         let mut map = ScoreMap::default();
         map.reset(w, h);
         let mut corners = Vec::new();
-        detect(&p, (3, 3, w - 3, h - 3), 20, &mut map, &mut corners);
+        detect(
+            &p,
+            (3, 3, w - 3, h - 3),
+            20,
+            &mut map,
+            &mut corners,
+            Avx2Token::detect(),
+        );
         let mut kept = Vec::new();
         nonmax_suppression(&map, &corners, &mut kept);
         let at: Vec<(u32, u32)> = kept.iter().map(|c| (c.x, c.y)).collect();
@@ -444,7 +463,14 @@ mod tests {
         let mut map = ScoreMap::default();
         map.reset(64, 64);
         let mut corners = Vec::new();
-        detect(&p, (3, 3, 61, 61), 0, &mut map, &mut corners);
+        detect(
+            &p,
+            (3, 3, 61, 61),
+            0,
+            &mut map,
+            &mut corners,
+            Avx2Token::detect(),
+        );
         assert!(corners.is_empty());
     }
 
@@ -457,7 +483,14 @@ mod tests {
             let mut map = ScoreMap::default();
             map.reset(w, h);
             let mut corners = Vec::new();
-            detect(&p, (3, 3, w - 3, h - 3), t, &mut map, &mut corners);
+            detect(
+                &p,
+                (3, 3, w - 3, h - 3),
+                t,
+                &mut map,
+                &mut corners,
+                Avx2Token::detect(),
+            );
             let mut expected = Vec::new();
             for y in 3..h - 3 {
                 for x in 3..w - 3 {
@@ -486,16 +519,9 @@ mod tests {
                 for y in 3..h - 3 {
                     row_scalar(&p, y, x0, x1, t, &mut map_b, &mut b);
                 }
-                type Row =
-                    unsafe fn(&Plane, usize, usize, usize, u8, &mut ScoreMap, &mut Vec<Corner>);
-                let mut rows: Vec<(&str, usize, Row)> = Vec::new();
                 #[cfg(target_arch = "x86_64")]
-                {
-                    if std::arch::is_x86_feature_detected!("avx2") {
-                        rows.push(("avx2", 32, avx2::row));
-                    }
-                }
-                for (name, min_width, row) in rows {
+                if let Some(token) = Avx2Token::detect() {
+                    let (name, min_width) = ("avx2", 32);
                     if x1 - x0 < min_width {
                         continue;
                     }
@@ -503,8 +529,9 @@ mod tests {
                     map_a.reset(w, h);
                     let mut a = Vec::new();
                     for y in 3..h - 3 {
-                        // SAFETY: the feature was detected; the segment is 3 pixels inside.
-                        unsafe { row(&p, y, x0, x1, t, &mut map_a, &mut a) };
+                        assert!(p.holds(x0, y, 3, 3, x1 - x0 + 2, 3));
+                        // SAFETY: `token` proves AVX2; the bound was just checked.
+                        unsafe { avx2::row(token, &p, y, x0, x1, t, &mut map_a, &mut a) };
                     }
                     assert_eq!(a, b, "{name} {x0}..{x1} t={t}");
                     assert_eq!(map_a.data, map_b.data, "{name}");

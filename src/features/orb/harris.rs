@@ -9,16 +9,18 @@
 //! `s = 1 / (4 · 7 · 255)`, evaluated in OpenCV's order so that ties and rankings agree.
 
 use super::plane::Plane;
+use crate::features::simd::Avx2Token;
 
 /// Harris `k`.
 pub(crate) const HARRIS_K: f32 = 0.04;
 /// Side of the summation block.
 pub(crate) const BLOCK_SIZE: usize = 7;
 
-/// The Harris response at `(x, y)`; the block and its Sobel neighbourhood (radius 4, and for
-/// the vector path 12 bytes to the right of it) must lie inside the plane buffer.
-pub(crate) fn response(plane: &Plane, x: usize, y: usize) -> f32 {
-    let (a, b, c) = sums(plane, x, y);
+/// The Harris response at `(x, y)`; the block and its Sobel neighbourhood (radius 4) must lie
+/// inside the plane buffer. With `avx2`, keypoints whose neighbourhood and the 7 bytes after
+/// its rows lie in the buffer take the vector path, the others the scalar one (same sums).
+pub(crate) fn response(plane: &Plane, x: usize, y: usize, avx2: Option<Avx2Token>) -> f32 {
+    let (a, b, c) = sums(plane, x, y, avx2);
     let scale = 1.0f32 / ((1 << 2) as f32 * BLOCK_SIZE as f32 * 255.0);
     let scale_sq_sq = scale * scale * scale * scale;
     let (a, b, c) = (a as f32, b as f32, c as f32);
@@ -26,19 +28,23 @@ pub(crate) fn response(plane: &Plane, x: usize, y: usize) -> f32 {
 }
 
 /// `(ΣIx², ΣIy², ΣIxIy)` over the block.
-fn sums(plane: &Plane, x: usize, y: usize) -> (i32, i32, i32) {
+fn sums(plane: &Plane, x: usize, y: usize, avx2: Option<Avx2Token>) -> (i32, i32, i32) {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is available; the caller keeps the block's neighbourhood in the plane.
-        return unsafe { avx2::sums(plane, x, y) };
+    if let Some(token) = avx2 {
+        if plane.holds(x, y, 4, 4, 11, 4) {
+            // SAFETY: `token` proves AVX2, and the check just made is `avx2::sums`'s bound.
+            return unsafe { avx2::sums(token, plane, x, y) };
+        }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     sums_scalar(plane, x, y)
 }
 
 fn sums_scalar(plane: &Plane, x: usize, y: usize) -> (i32, i32, i32) {
     let r = (BLOCK_SIZE / 2) as isize;
-    let stride = plane.stride as isize;
-    let d = &plane.data;
+    let stride = plane.stride() as isize;
+    let d = &plane.data();
     let (mut a, mut b, mut c) = (0i32, 0i32, 0i32);
     for dy in -r..=r {
         let row = plane.index(x as isize - r, y as isize + dy) as isize;
@@ -62,6 +68,7 @@ fn sums_scalar(plane: &Plane, x: usize, y: usize) -> (i32, i32, i32) {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Plane;
+    use crate::features::simd::Avx2Token;
     use std::arch::x86_64::*;
 
     /// The block sums with 16-bit lanes, one lane per block column (lane 7 masked off):
@@ -70,12 +77,13 @@ mod avx2 {
     /// pairwise into 32 bits.
     ///
     /// # Safety
-    /// AVX2 must be available; rows `y−4..=y+4`, bytes `x−4..x+12` must lie in the plane.
+    /// `plane.holds(x, y, 4, 4, 11, 4)`: the 16-byte loads read bytes `x−4 ..= x+11` of rows
+    /// `y−4 ..= y+4`. (AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn sums(plane: &Plane, x: usize, y: usize) -> (i32, i32, i32) {
-        let stride = plane.stride as isize;
+    pub(super) unsafe fn sums(_: Avx2Token, plane: &Plane, x: usize, y: usize) -> (i32, i32, i32) {
+        let stride = plane.stride() as isize;
         let base = plane
-            .data
+            .data()
             .as_ptr()
             .add(plane.index(x as isize - 4, y as isize - 4));
         let mut d = [_mm_setzero_si128(); 9];
@@ -135,9 +143,9 @@ mod tests {
             }
         }
         let p = plane(&px, w, h);
-        let corner = response(&p, 16, 16);
-        let edge = response(&p, 24, 16);
-        let flat = response(&p, 6, 6);
+        let corner = response(&p, 16, 16, Avx2Token::detect());
+        let edge = response(&p, 24, 16, Avx2Token::detect());
+        let flat = response(&p, 6, 6, Avx2Token::detect());
         assert!(corner > 0.0, "{corner}");
         assert!(edge < 0.0, "{edge}"); // one dominant direction: a·b − c² ≈ 0, −k(a+b)² < 0
         assert_eq!(flat, 0.0);
@@ -151,11 +159,15 @@ mod tests {
             .collect();
         let p = plane(&px, w, h);
         for (x, y) in [(4, 4), (20, 15), (35, 25), (10, 22)] {
-            assert_eq!(sums(&p, x, y), sums_scalar(&p, x, y), "({x},{y})");
+            assert_eq!(
+                sums(&p, x, y, Avx2Token::detect()),
+                sums_scalar(&p, x, y),
+                "({x},{y})"
+            );
         }
         let white = vec![255u8; w * h];
         let q = plane(&white, w, h);
-        assert_eq!(sums(&q, 20, 15), (0, 0, 0));
+        assert_eq!(sums(&q, 20, 15, Avx2Token::detect()), (0, 0, 0));
     }
 
     #[test]
@@ -177,7 +189,7 @@ mod tests {
         }
         let s: f64 = 1.0 / (4.0 * 7.0 * 255.0);
         let expected = (a * b - c * c - 0.04 * (a + b) * (a + b)) * s.powi(4);
-        let got = f64::from(response(&p, 9, 10));
+        let got = f64::from(response(&p, 9, 10, Avx2Token::detect()));
         assert!(
             (got - expected).abs() <= 1e-5 * expected.abs().max(1e-3),
             "{got} vs {expected}"

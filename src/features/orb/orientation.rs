@@ -9,6 +9,7 @@
 //! degrees in `[0, 360)`, so that angles and hence steered descriptors agree with OpenCV's.
 
 use super::plane::Plane;
+use crate::features::simd::Avx2Token;
 
 /// Half the patch size (patch 31 × 31).
 pub(crate) const HALF_PATCH: usize = 15;
@@ -71,29 +72,46 @@ pub(crate) fn fast_atan2(y: f32, x: f32) -> f32 {
     a
 }
 
-/// The intensity-centroid angle (degrees) of the patch around `(x, y)`; the patch (and, for
-/// the vector path, 16 pixels to each side of its rows) must lie inside the plane buffer.
-pub(crate) fn ic_angle(plane: &Plane, x: usize, y: usize, umax: &[usize]) -> f32 {
-    let (m01, m10) = moments(plane, x, y, umax);
+/// The intensity-centroid angle (degrees) of the patch around `(x, y)`; the patch must lie
+/// inside the plane buffer. With `avx2` and the radius-15 circle, keypoints whose rows
+/// `x−16 ..= x+15` lie in the buffer take the vector path, the others the scalar one (same
+/// moments).
+pub(crate) fn ic_angle(
+    plane: &Plane,
+    x: usize,
+    y: usize,
+    umax: &[usize],
+    avx2: Option<Avx2Token>,
+) -> f32 {
+    let (m01, m10) = moments(plane, x, y, umax, avx2);
     fast_atan2(m01 as f32, m10 as f32)
 }
 
 /// The moments `(m01, m10)` of the circular patch around `(x, y)`.
-fn moments(plane: &Plane, x: usize, y: usize, umax: &[usize]) -> (i32, i32) {
+fn moments(
+    plane: &Plane,
+    x: usize,
+    y: usize,
+    umax: &[usize],
+    avx2: Option<Avx2Token>,
+) -> (i32, i32) {
     #[cfg(target_arch = "x86_64")]
-    if umax == UMAX_15 && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is available; the caller keeps rows y-15..=y+15, columns x-16..x+16 in
-        // the plane.
-        return unsafe { avx2::moments(plane, x, y) };
+    if let Some(token) = avx2 {
+        if umax == UMAX_15 && plane.holds(x, y, 16, 15, 15, 15) {
+            // SAFETY: `token` proves AVX2, and the check just made is `avx2::moments`'s bound.
+            return unsafe { avx2::moments(token, plane, x, y) };
+        }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = avx2;
     moments_scalar(plane, x, y, umax)
 }
 
 fn moments_scalar(plane: &Plane, x: usize, y: usize, umax: &[usize]) -> (i32, i32) {
     let half = umax.len() - 1;
-    let stride = plane.stride as isize;
+    let stride = plane.stride() as isize;
     let center = plane.index(x as isize, y as isize) as isize;
-    let d = &plane.data;
+    let d = &plane.data();
     let px = |o: isize| i32::from(d[(center + o) as usize]);
     let (mut m01, mut m10) = (0i32, 0i32);
     for u in -(half as isize)..=half as isize {
@@ -116,6 +134,7 @@ fn moments_scalar(plane: &Plane, x: usize, y: usize, umax: &[usize]) -> (i32, i3
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::Plane;
+    use crate::features::simd::Avx2Token;
     use std::arch::x86_64::*;
 
     /// Per row `v` of the radius-15 patch: weights `u` (for `m10`) and `v` (for `m01`) on
@@ -142,14 +161,14 @@ mod avx2 {
     /// The moments with byte multiply-adds: each row pair `±v` is one 32-byte load per row.
     ///
     /// # Safety
-    /// AVX2 must be available and the rows `y−15..=y+15`, columns `x−16..x+16` must lie in
-    /// the plane buffer.
+    /// `plane.holds(x, y, 16, 15, 15, 15)`: the 32-byte loads read bytes `x−16 ..= x+15` of
+    /// rows `y−15 ..= y+15`. (AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn moments(plane: &Plane, x: usize, y: usize) -> (i32, i32) {
+    pub(super) unsafe fn moments(_: Avx2Token, plane: &Plane, x: usize, y: usize) -> (i32, i32) {
         let (wu, wv) = &WEIGHTS;
-        let stride = plane.stride as isize;
+        let stride = plane.stride() as isize;
         let base = plane
-            .data
+            .data()
             .as_ptr()
             .add(plane.index(x as isize - 16, y as isize));
         let ones = _mm256_set1_epi16(1);
@@ -224,7 +243,7 @@ mod tests {
         let umax = circle_extents(HALF_PATCH);
         for (x, y) in [(35, 30), (3, 3), (66, 56), (20, 44)] {
             assert_eq!(
-                moments(&p, x, y, &umax),
+                moments(&p, x, y, &umax, Avx2Token::detect()),
                 moments_scalar(&p, x, y, &umax),
                 "({x},{y})"
             );
@@ -232,7 +251,7 @@ mod tests {
         let white = vec![255u8; w * h];
         p.load(&white, w, h, 24, 24);
         assert_eq!(
-            moments(&p, 35, 30, &umax),
+            moments(&p, 35, 30, &umax, Avx2Token::detect()),
             moments_scalar(&p, 35, 30, &umax)
         );
     }
@@ -247,15 +266,15 @@ mod tests {
         let umax = circle_extents(HALF_PATCH);
         let mut p = Plane::default();
         p.load(&ramp_x, w, h, 16, 16);
-        let a = ic_angle(&p, 32, 32, &umax);
+        let a = ic_angle(&p, 32, 32, &umax, Avx2Token::detect());
         assert!(a.min(360.0 - a) < 0.05, "{a}");
         p.load(&ramp_y, w, h, 16, 16);
-        assert!((ic_angle(&p, 32, 32, &umax) - 90.0).abs() < 0.05);
+        assert!((ic_angle(&p, 32, 32, &umax, Avx2Token::detect()) - 90.0).abs() < 0.05);
         // A diagonal ramp towards the upper left: 225°.
         let diag: Vec<u8> = (0..w * h)
             .map(|i| (255 - (i % w + i / w) * 2) as u8)
             .collect();
         p.load(&diag, w, h, 16, 16);
-        assert!((ic_angle(&p, 32, 32, &umax) - 225.0).abs() < 0.05);
+        assert!((ic_angle(&p, 32, 32, &umax, Avx2Token::detect()) - 225.0).abs() < 0.05);
     }
 }

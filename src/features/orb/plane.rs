@@ -30,21 +30,91 @@ pub(crate) fn reflect101(mut p: isize, len: usize) -> usize {
 }
 
 /// A bordered 8-bit image; see the module documentation for the layout.
+///
+/// The fields are private so that one invariant holds for every `Plane`, which the vector
+/// kernels' bound checks ([`holds`](Self::holds)) build on: `stride = width + 2·border` and
+/// `data.len() = stride · (height + 2·border) + 64` (only [`reshape`](Self::reshape) sets the
+/// geometry, and the pixels are reachable only as slices of fixed length).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Plane {
     /// Interior width in pixels.
-    pub width: usize,
+    width: usize,
     /// Interior height in pixels.
-    pub height: usize,
+    height: usize,
     /// Margin on each side in pixels.
-    pub border: usize,
+    border: usize,
     /// Distance in bytes between vertically adjacent pixels.
-    pub stride: usize,
+    stride: usize,
     /// The whole buffer, margins and tail slack included.
-    pub data: Vec<u8>,
+    data: Vec<u8>,
 }
 
 impl Plane {
+    /// Interior width in pixels.
+    #[inline(always)]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Interior height in pixels.
+    #[inline(always)]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Margin on each side in pixels.
+    #[inline(always)]
+    pub fn border(&self) -> usize {
+        self.border
+    }
+
+    /// Distance in bytes between vertically adjacent pixels (`width + 2·border`).
+    #[inline(always)]
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The whole buffer, margins and tail slack included.
+    #[inline(always)]
+    pub fn data(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The whole buffer, mutably (its length, hence the geometry, cannot change through it).
+    #[inline(always)]
+    pub fn data_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+
+    /// Whether every buffer index from `index(x − left, y − up)` through
+    /// `index(x + right, y + down)` (inclusive) lies in [`data`](Self::data): the check a vector
+    /// kernel makes once before it reads the rectangle `x − left ..= x + right`,
+    /// `y − up ..= y + down` around `(x, y)` with unchecked loads (which reach every address in
+    /// that range and no other, as buffer indices are linear in `x` and `y`). Computed without
+    /// overflow for any arguments.
+    #[inline]
+    pub fn holds(
+        &self,
+        x: usize,
+        y: usize,
+        left: usize,
+        up: usize,
+        right: usize,
+        down: usize,
+    ) -> bool {
+        let (Some(cx), Some(cy)) = (x.checked_add(self.border), y.checked_add(self.border)) else {
+            return false;
+        };
+        cx >= left
+            && cy >= up
+            && cy
+                .checked_add(down)
+                .and_then(|row| row.checked_mul(self.stride))
+                .and_then(|i| i.checked_add(cx))
+                .and_then(|i| i.checked_add(right))
+                .is_some_and(|i| i < self.data.len())
+    }
+
     /// Sets the geometry, reusing the allocation; the contents are unspecified afterwards.
     pub fn reshape(&mut self, width: usize, height: usize, border: usize) {
         self.width = width;

@@ -10,6 +10,7 @@
 
 use super::plane::Plane;
 use super::resize::{resize_linear_exact, ResizeScratch};
+use crate::features::simd::Avx2Token;
 
 /// Scale and size of one pyramid level.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +65,7 @@ pub(crate) fn build(
 ) {
     planes.resize_with(levels.len(), Plane::default);
     scratch.resize_with(levels.len(), ResizeScratch::default);
+    let avx2 = Avx2Token::detect();
     let Some(first) = levels.first() else {
         return;
     };
@@ -78,6 +80,7 @@ pub(crate) fn build(
             border,
             reach,
             &mut scratch[k],
+            avx2,
         );
     }
 }
@@ -91,9 +94,10 @@ pub(crate) fn next_level(
     border: usize,
     reach: usize,
     scratch: &mut ResizeScratch,
+    avx2: Option<Avx2Token>,
 ) {
     dst.reshape(geometry.width, geometry.height, border);
-    resize_linear_exact(src, dst, scratch);
+    resize_linear_exact(src, dst, scratch, avx2);
     dst.fill_border_reflect101(reach);
 }
 
@@ -140,7 +144,7 @@ mod tests {
         build(&pixels, w, h, &levels, 20, 20, &mut planes, &mut Vec::new());
         assert_eq!(planes.len(), levels.len());
         for (p, g) in planes.iter().zip(&levels) {
-            assert_eq!((p.width, p.height), (g.width, g.height));
+            assert_eq!((p.width(), p.height()), (g.width, g.height));
             assert_eq!(p.at(-1, 3), p.at(1, 3));
             assert_eq!(p.at(3, g.height as isize), p.at(3, g.height as isize - 2));
         }

@@ -17,6 +17,7 @@
 //! order, which lets the AVX2 path use 16-bit multiply-adds.
 
 use super::plane::Plane;
+use crate::features::simd::Avx2Token;
 
 /// Interpolation weights along one axis: for destination index `d`, the source index `ofs[d]`
 /// and the weights `c0[d]`, `c1[d]` of `ofs[d]` and `ofs[d] + 1` (`c0 + c1 = 256`).
@@ -76,17 +77,23 @@ pub(crate) struct ResizeScratch {
 
 /// Resizes the interior of `src` into the interior of `dst` (whose geometry is already set),
 /// bit-exactly as OpenCV's `INTER_LINEAR_EXACT`. Both planes must be non-empty and have a
-/// margin of at least 16 pixels (vector loads read up to 15 bytes past a row's end).
-pub(crate) fn resize_linear_exact(src: &Plane, dst: &mut Plane, scratch: &mut ResizeScratch) {
-    let (sw, sh, dw, dh) = (src.width, src.height, dst.width, dst.height);
+/// margin of at least 16 pixels (vector loads read up to 15 bytes past a row's end). With
+/// `avx2` the vector passes run where their bound checks hold (same pixels).
+pub(crate) fn resize_linear_exact(
+    src: &Plane,
+    dst: &mut Plane,
+    scratch: &mut ResizeScratch,
+    avx2: Option<Avx2Token>,
+) {
+    let (sw, sh, dw, dh) = (src.width(), src.height(), dst.width(), dst.height());
     debug_assert!(sw > 0 && sh > 0 && dw > 0 && dh > 0);
-    debug_assert!(src.border >= 16);
+    debug_assert!(src.border() >= 16);
     let new_x = scratch.x.compute(sw, dw);
     scratch.y.compute(sh, dh);
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (avx2, new_x);
     #[cfg(target_arch = "x86_64")]
-    let use_avx2 = std::arch::is_x86_feature_detected!("avx2");
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2 && (new_x || scratch.shuffle.is_empty()) {
+    if avx2.is_some() && (new_x || scratch.shuffle.is_empty()) {
         scratch.shuffle.prepare(&scratch.x);
     }
     for r in &mut scratch.rows {
@@ -109,13 +116,11 @@ pub(crate) fn resize_linear_exact(src: &Plane, dst: &mut Plane, scratch: &mut Re
             } else {
                 1
             };
-            let line = &src.data[src.index(0, s as isize)..];
+            let line = &src.data()[src.index(0, s as isize)..];
             let out = &mut scratch.rows[slot];
             #[cfg(target_arch = "x86_64")]
-            if use_avx2 {
-                // SAFETY: AVX2 is available (checked above); `line` starts at an interior row
-                // and the plane's margin covers the 16-byte loads past its end.
-                unsafe { avx2::horizontal(line, &scratch.x, &scratch.shuffle, out) };
+            if let Some(token) = avx2 {
+                avx2::horizontal(token, line, &scratch.x, &scratch.shuffle, out);
                 scratch.row_src[slot] = s;
                 continue;
             }
@@ -126,11 +131,10 @@ pub(crate) fn resize_linear_exact(src: &Plane, dst: &mut Plane, scratch: &mut Re
         let h0 = &scratch.rows[i0];
         let h1 = if r1 == 0 { h0 } else { &scratch.rows[1 - i0] };
         let start = dst.index(0, dy as isize);
-        let out = &mut dst.data[start..start + dw];
+        let out = &mut dst.data_mut()[start..start + dw];
         #[cfg(target_arch = "x86_64")]
-        if use_avx2 {
-            // SAFETY: AVX2 is available (checked above).
-            unsafe { avx2::vertical(h0, h1, r0, r1, out) };
+        if let Some(token) = avx2 {
+            avx2::vertical(token, h0, h1, r0, r1, out);
             continue;
         }
         vertical_scalar(h0, h1, r0, r1, out, 0);
@@ -156,6 +160,7 @@ fn vertical_scalar(h0: &[u16], h1: &[u16], r0: u16, r1: u16, out: &mut [u8], fro
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{horizontal_scalar, vertical_scalar, Axis};
+    use crate::features::simd::Avx2Token;
     use std::arch::x86_64::*;
 
     /// Per block of 8 destination columns: the first source column it reads, a byte shuffle
@@ -168,6 +173,9 @@ mod avx2 {
         /// Number of leading destination columns covered by blocks (a multiple of 8); the
         /// rest, and everything when a block spans more than 16 source bytes, is scalar.
         covered: usize,
+        /// One past the last source byte the blocks' 16-byte loads read: `max(base) + 16`
+        /// (0 with no blocks).
+        reach: usize,
     }
 
     impl Shuffle {
@@ -179,6 +187,7 @@ mod avx2 {
             self.base.clear();
             self.mask.clear();
             self.coef.clear();
+            self.reach = 0;
             let n = x.ofs.len() / 8;
             for b in 0..n {
                 let base = x.ofs[8 * b];
@@ -196,6 +205,7 @@ mod avx2 {
                     coef[2 * k] = x.c0[d] as i16;
                     coef[2 * k + 1] = x.c1[d] as i16;
                 }
+                self.reach = self.reach.max(base as usize + 16);
                 self.base.push(base);
                 self.mask.push(mask);
                 self.coef.push(coef);
@@ -204,13 +214,35 @@ mod avx2 {
         }
     }
 
-    /// AVX2 horizontal pass, two 8-column blocks per iteration.
+    /// The horizontal pass (`horizontal_scalar` from 0): the vector blocks when `line` holds
+    /// every byte their loads read and `out` every column they store, else all scalar. One
+    /// check per row.
+    #[inline]
+    pub(super) fn horizontal(
+        token: Avx2Token,
+        line: &[u8],
+        x: &Axis,
+        s: &Shuffle,
+        out: &mut [u16],
+    ) {
+        if s.reach <= line.len() && s.covered <= out.len() {
+            // SAFETY: `token` proves AVX2, and the check just made is `horizontal_blocks`'s
+            // bound.
+            unsafe { horizontal_blocks(token, line, x, s, out) }
+        } else {
+            horizontal_scalar(line, x, out, 0);
+        }
+    }
+
+    /// AVX2 horizontal pass, two 8-column blocks per iteration, then the scalar rest.
     ///
     /// # Safety
-    /// AVX2 must be available, and `line` must extend at least 16 bytes past the largest
-    /// source offset.
+    /// `s.reach ≤ line.len()` and `s.covered ≤ out.len()`: each block's 16-byte load starts at
+    /// `s.base[b]` with `s.base[b] + 16 ≤ s.reach` (`prepare` keeps `reach` so), and the
+    /// blocks store columns `0 .. s.covered` only. (`s.base`, `s.mask` and `s.coef` are read
+    /// with checked indexing; AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn horizontal(line: &[u8], x: &Axis, s: &Shuffle, out: &mut [u16]) {
+    unsafe fn horizontal_blocks(_: Avx2Token, line: &[u8], x: &Axis, s: &Shuffle, out: &mut [u16]) {
         let blocks = s.covered / 8;
         let zero = _mm256_setzero_si256();
         let mut b = 0;
@@ -242,12 +274,40 @@ mod avx2 {
         horizontal_scalar(line, x, out, 8 * b);
     }
 
-    /// AVX2 vertical pass, 32 columns per iteration.
+    /// The vertical pass (`vertical_scalar` from 0): the vector blocks when `h0` and `h1`
+    /// hold a value for every column of `out`, else all scalar. One check per row.
+    #[inline]
+    pub(super) fn vertical(
+        token: Avx2Token,
+        h0: &[u16],
+        h1: &[u16],
+        r0: u16,
+        r1: u16,
+        out: &mut [u8],
+    ) {
+        if h0.len() >= out.len() && h1.len() >= out.len() {
+            // SAFETY: `token` proves AVX2, and the check just made is `vertical_blocks`'s
+            // bound.
+            unsafe { vertical_blocks(token, h0, h1, r0, r1, out) }
+        } else {
+            vertical_scalar(h0, h1, r0, r1, out, 0);
+        }
+    }
+
+    /// AVX2 vertical pass, 32 columns per iteration, then the scalar rest.
     ///
     /// # Safety
-    /// AVX2 must be available.
+    /// `h0.len() ≥ out.len()` and `h1.len() ≥ out.len()`: the blocks load and store columns
+    /// `d .. d + 32 ≤ out.len()` only. (AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn vertical(h0: &[u16], h1: &[u16], r0: u16, r1: u16, out: &mut [u8]) {
+    unsafe fn vertical_blocks(
+        _: Avx2Token,
+        h0: &[u16],
+        h1: &[u16],
+        r0: u16,
+        r1: u16,
+        out: &mut [u8],
+    ) {
         let n = out.len();
         let flip = _mm256_set1_epi16(i16::MIN);
         let w = _mm256_set1_epi32((i32::from(r1) << 16) | i32::from(r0));
@@ -265,6 +325,9 @@ mod avx2 {
     }
 
     /// Columns `d..d + 16` of the vertical pass, as `i16` in order.
+    ///
+    /// # Safety
+    /// `d + 16 ≤ h0.len()` and `d + 16 ≤ h1.len()`; AVX2 available.
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn vertical_block(
@@ -305,8 +368,8 @@ mod tests {
     /// The same arithmetic, pixel by pixel, straight from the definition.
     fn reference(src: &Plane, dw: usize, dh: usize) -> Vec<u8> {
         let (mut ax, mut ay) = (Axis::default(), Axis::default());
-        ax.compute(src.width, dw);
-        ay.compute(src.height, dh);
+        ax.compute(src.width(), dw);
+        ay.compute(src.height(), dh);
         let mut out = Vec::new();
         for dy in 0..dh {
             for dx in 0..dw {
@@ -344,11 +407,13 @@ mod tests {
             .collect();
         let src = plane_from(&pixels, w, h);
         for (dw, dh) in [(169, 64), (141, 53), (102, 39), (203, 77), (17, 9), (1, 1)] {
-            let mut dst = Plane::default();
-            dst.reshape(dw, dh, 32);
-            resize_linear_exact(&src, &mut dst, &mut ResizeScratch::default());
-            let got: Vec<u8> = (0..dh).flat_map(|y| dst.row(y).to_vec()).collect();
-            assert_eq!(got, reference(&src, dw, dh), "{dw}x{dh}");
+            for avx2 in [None, Avx2Token::detect()] {
+                let mut dst = Plane::default();
+                dst.reshape(dw, dh, 32);
+                resize_linear_exact(&src, &mut dst, &mut ResizeScratch::default(), avx2);
+                let got: Vec<u8> = (0..dh).flat_map(|y| dst.row(y).to_vec()).collect();
+                assert_eq!(got, reference(&src, dw, dh), "{dw}x{dh} {avx2:?}");
+            }
         }
     }
 
@@ -357,12 +422,22 @@ mod tests {
         let src = plane_from(&[93; 50 * 40], 50, 40);
         let mut dst = Plane::default();
         dst.reshape(42, 33, 32);
-        resize_linear_exact(&src, &mut dst, &mut ResizeScratch::default());
+        resize_linear_exact(
+            &src,
+            &mut dst,
+            &mut ResizeScratch::default(),
+            Avx2Token::detect(),
+        );
         assert!((0..33).all(|y| dst.row(y).iter().all(|&v| v == 93)));
         let pixels: Vec<u8> = (0..50 * 40).map(|i| (i % 251) as u8).collect();
         let src = plane_from(&pixels, 50, 40);
         dst.reshape(50, 40, 32);
-        resize_linear_exact(&src, &mut dst, &mut ResizeScratch::default());
+        resize_linear_exact(
+            &src,
+            &mut dst,
+            &mut ResizeScratch::default(),
+            Avx2Token::detect(),
+        );
         assert!((0..40).all(|y| dst.row(y) == src.row(y)));
     }
 }

@@ -1,6 +1,9 @@
 //! Tests of the whole extractor (the stages have their own tests beside their code).
 
 use super::*;
+use crate::error::Error;
+use crate::features::{Extractor, Features};
+use crate::frame::GrayImage;
 use proptest::prelude::*;
 
 fn image(w: u32, h: u32, mut f: impl FnMut(u32, u32) -> u8) -> GrayImage {
