@@ -63,7 +63,7 @@ impl Clone for OrbExtractor {
 }
 
 impl OrbExtractor {
-    /// An extractor with validated `params`; [`Error::InvalidParameter`] names the first
+    /// An extractor with validated `params`; [`Error::InvalidParameter`](crate::error::Error::InvalidParameter) names the first
     /// field out of range.
     pub fn new(params: OrbParams) -> Result<Self> {
         params.validate()?;

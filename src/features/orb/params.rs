@@ -37,9 +37,9 @@ pub enum KeypointSelection {
     },
 }
 
-/// Parameters of [`OrbExtractor`]. Build them from [`OrbParams::opencv_defaults`] or
+/// Parameters of [`OrbExtractor`](super::OrbExtractor). Build them from [`OrbParams::opencv_defaults`] or
 /// [`OrbParams::orbslam_defaults`] and adjust with the `with_*` setters;
-/// [`OrbExtractor::new`] validates them.
+/// [`OrbExtractor::new`](super::OrbExtractor::new) validates them.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OrbParams {
     /// Total number of features wanted, spread over the levels in proportion to their area
