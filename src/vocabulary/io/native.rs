@@ -83,6 +83,23 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes"))
 }
 
+/// Checks the trailing XXH3-64 of a whole file image (at least `CHECKSUM_LEN` bytes) and
+/// returns the length of the body before it; [`Error::Checksum`] when they differ.
+fn check_checksum(bytes: &[u8], src: &str) -> Result<usize> {
+    let body = bytes.len() - CHECKSUM_LEN;
+    let stored = u64::from_le_bytes(bytes[body..].try_into().expect("8 bytes"));
+    let computed = XxHash3_64::oneshot(&bytes[..body]);
+    if computed != stored {
+        return Err(Error::Checksum {
+            source_name: src.to_string(),
+            at: body as u64,
+            stored,
+            computed,
+        });
+    }
+    Ok(body)
+}
+
 fn parse_header(h: &[u8], actual_len: u64, src: &str) -> Result<Header> {
     let bad = |at: usize, why: String| Error::format_at(src, format!("byte {at}"), why);
     if h[..8] != MAGIC {
@@ -287,17 +304,7 @@ impl Vocabulary {
             ));
         }
         let h = parse_header(&bytes[..HEADER_LEN], bytes.len() as u64, src)?;
-        let body = bytes.len() - CHECKSUM_LEN;
-        let stored = u64::from_le_bytes(bytes[body..].try_into().expect("8 bytes"));
-        let computed = XxHash3_64::oneshot(&bytes[..body]);
-        if computed != stored {
-            return Err(Error::Checksum {
-                source_name: src.to_string(),
-                at: body as u64,
-                stored,
-                computed,
-            });
-        }
+        let body = check_checksum(bytes, src)?;
         let d_end = HEADER_LEN + 32 * h.nodes;
         let l_end = d_end + 8 * h.nodes;
         let mut descriptors: Vec<Descriptor> = bytemuck::zeroed_vec(h.nodes);
@@ -396,17 +403,7 @@ impl Vocabulary {
         let map = unsafe { memmap2::MmapOptions::new().populate().map(&file) }.map_err(io)?;
         let map = std::sync::Arc::new(map);
         let h = parse_header(&map[..HEADER_LEN], map.len() as u64, &src)?;
-        let body = map.len() - CHECKSUM_LEN;
-        let stored = u64::from_le_bytes(map[body..].try_into().expect("8 bytes"));
-        let computed = XxHash3_64::oneshot(&map[..body]);
-        if computed != stored {
-            return Err(Error::Checksum {
-                source_name: src.to_string(),
-                at: body as u64,
-                stored,
-                computed,
-            });
-        }
+        let body = check_checksum(&map, &src)?;
         let d_end = HEADER_LEN + 32 * h.nodes;
         let l_end = d_end + 8 * h.nodes;
         let misaligned = || Error::format(&src, "map is not aligned for the arrays");
