@@ -44,6 +44,39 @@ pub struct RadiusResult {
     pub pr: PrCurve,
 }
 
+impl RadiusResult {
+    /// The measures at `radius_m` of ranked `retrievals` (one list per query, best first)
+    /// against each query's sorted `positives`: recall@N for each N of `top_n`, and the PR
+    /// curve over the top-1 scores (a query without result scores NaN, never a match), with
+    /// `higher_is_better` saying which way scores rank.
+    pub(crate) fn measure(
+        radius_m: f64,
+        retrievals: &[Vec<Retrieval>],
+        positives: &[Vec<usize>],
+        top_n: &[usize],
+        higher_is_better: bool,
+    ) -> Self {
+        let ranked: Vec<Vec<usize>> = retrievals
+            .iter()
+            .map(|r| r.iter().map(|m| m.database_index).collect())
+            .collect();
+        let top1: Vec<(f64, bool)> = retrievals
+            .iter()
+            .zip(positives)
+            .map(|(r, pos)| match r.first() {
+                Some(m) => (m.score, pos.binary_search(&m.database_index).is_ok()),
+                None => (f64::NAN, false),
+            })
+            .collect();
+        let relevant = positives.iter().filter(|p| !p.is_empty()).count();
+        Self {
+            radius_m,
+            recall: super::recall::recall_at_n(&ranked, positives, top_n),
+            pr: super::pr::pr_curve(&top1, relevant, higher_is_better),
+        }
+    }
+}
+
 /// Where a row's vocabulary came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum VocabularyOrigin {
@@ -294,33 +327,18 @@ impl StudyResult {
         for row in &mut out.rows {
             let retrievals: Vec<Vec<Retrieval>> =
                 keep.iter().map(|&i| row.retrievals[i].clone()).collect();
-            let ranked: Vec<Vec<usize>> = retrievals
-                .iter()
-                .map(|r| r.iter().map(|m| m.database_index).collect())
-                .collect();
             row.radii = (0..self.settings.radii_m.len())
                 .map(|ri| {
                     let positives: Vec<Vec<usize>> = (0..keep.len())
                         .map(|q| gt.positives_at(ri, q).unwrap_or(&[]).to_vec())
                         .collect();
-                    let top1: Vec<(f64, bool)> = retrievals
-                        .iter()
-                        .zip(&positives)
-                        .map(|(r, pos)| match r.first() {
-                            Some(m) => (m.score, pos.binary_search(&m.database_index).is_ok()),
-                            None => (f64::NAN, false),
-                        })
-                        .collect();
-                    let relevant = positives.iter().filter(|p| !p.is_empty()).count();
-                    RadiusResult {
-                        radius_m: self.settings.radii_m[ri],
-                        recall: super::recall::recall_at_n(
-                            &ranked,
-                            &positives,
-                            &self.settings.top_n,
-                        ),
-                        pr: super::pr::pr_curve(&top1, relevant, row.higher_is_better),
-                    }
+                    RadiusResult::measure(
+                        self.settings.radii_m[ri],
+                        &retrievals,
+                        &positives,
+                        &self.settings.top_n,
+                        row.higher_is_better,
+                    )
                 })
                 .collect();
             row.retrievals = retrievals;

@@ -22,8 +22,6 @@ use crate::eval::pictures::{
     spread_indices, RetrievalExample, RowPictures, TranslationExample, RETRIEVAL_EXAMPLES,
     TRANSLATION_EXAMPLES,
 };
-use crate::eval::pr::pr_curve;
-use crate::eval::recall::recall_at_n;
 use crate::eval::result::*;
 use crate::eval::row::StudyRow;
 use crate::eval::vocab_cache;
@@ -313,10 +311,6 @@ impl Study {
 
     /// Recall@N and the PR curve over the top-1 scores at every radius.
     fn measure(&self, results: &[Vec<Retrieval>], higher: bool) -> Vec<RadiusResult> {
-        let ranked: Vec<Vec<usize>> = results
-            .iter()
-            .map(|r| r.iter().map(|m| m.database_index).collect())
-            .collect();
         self.ground_truth
             .radii()
             .iter()
@@ -330,21 +324,7 @@ impl Study {
                             .to_vec()
                     })
                     .collect();
-                let recall = recall_at_n(&ranked, &positives, &self.top_n);
-                let top1: Vec<(f64, bool)> = results
-                    .iter()
-                    .zip(&positives)
-                    .map(|(r, pos)| match r.first() {
-                        Some(m) => (m.score, pos.binary_search(&m.database_index).is_ok()),
-                        None => (f64::NAN, false),
-                    })
-                    .collect();
-                let relevant = positives.iter().filter(|p| !p.is_empty()).count();
-                RadiusResult {
-                    radius_m: radius,
-                    recall,
-                    pr: pr_curve(&top1, relevant, higher),
-                }
+                RadiusResult::measure(radius, results, &positives, &self.top_n, higher)
             })
             .collect()
     }
