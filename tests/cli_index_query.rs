@@ -32,6 +32,18 @@ fn tvpr(args: &[&str]) -> std::process::Output {
         .expect("run tvpr")
 }
 
+/// `tvpr args`, which must succeed (its standard error is the failure message).
+fn tvpr_ok(args: &[&str]) -> std::process::Output {
+    let out = tvpr(args);
+    assert!(
+        out.status.success(),
+        "tvpr {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -70,12 +82,7 @@ fn build_vocab_index_and_query_agree() {
         s(&vocab),
     ];
     args.extend(opts);
-    let out = tvpr(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    tvpr_ok(&args);
     let mut args = vec![
         "index",
         "--vocab",
@@ -86,12 +93,7 @@ fn build_vocab_index_and_query_agree() {
         s(&db),
     ];
     args.extend(opts);
-    let out = tvpr(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    tvpr_ok(&args);
     // Only the database: the manifest is inside it.
     let mut written: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -112,7 +114,7 @@ fn build_vocab_index_and_query_agree() {
     );
     for (id, f) in (0u32..).zip(&files) {
         assert_eq!(loaded.label(id), Some(s(f)));
-        let out = tvpr(&[
+        let out = tvpr_ok(&[
             "query",
             "--vocab",
             s(&vocab),
@@ -123,11 +125,6 @@ fn build_vocab_index_and_query_agree() {
             "2",
             "--json",
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
         let hits: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(hits[0]["entry"], id, "{f:?}: {hits}");
         assert_eq!(hits[0]["image"], s(f));
@@ -135,7 +132,7 @@ fn build_vocab_index_and_query_agree() {
 
     // Another vocabulary: refused, naming the fingerprints.
     let other = dir.path().join("other.tvv");
-    let out = tvpr(&[
+    tvpr_ok(&[
         "build-vocab",
         "--images",
         s(&files[0]),
@@ -147,11 +144,6 @@ fn build_vocab_index_and_query_agree() {
         "--out",
         s(&other),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let out = tvpr(&["query", "--vocab", s(&other), "--db", s(&db), s(&files[0])]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("fingerprint mismatch"));
