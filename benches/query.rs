@@ -133,7 +133,10 @@ fn real_workload() -> Built {
         for bow in bows {
             db.add(bow, None).unwrap();
         }
-        let qs = queries.iter().map(|d| voc.transform(d)).collect();
+        let qs: Vec<BowVector> = queries.iter().map(|d| voc.transform(d)).collect();
+        if scoring == ScoringType::L1 {
+            export_workload(&voc, &db, &qs);
+        }
         sets.push((scoring, db, qs));
     }
     eprintln!(
@@ -143,6 +146,28 @@ fn real_workload() -> Built {
         word_count
     );
     Built { sets }
+}
+
+/// With `TVPR_BENCH_EXPORT=DIR`, writes the real L1 workload for the Python bench
+/// (`python/benches/overhead.py`): the vocabulary (`query-real-l1.tvv`), the database
+/// (`query-real-l1.tvdb`) and the queries, as the entries of a second database
+/// (`query-real-l1-queries.tvdb`), in the order the bench cycles through them.
+fn export_workload(voc: &Vocabulary, db: &Database, queries: &[BowVector]) {
+    let Some(dir) = std::env::var_os("TVPR_BENCH_EXPORT") else {
+        return;
+    };
+    let dir = std::path::PathBuf::from(dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    voc.save(dir.join("query-real-l1.tvv")).unwrap();
+    db.save(dir.join("query-real-l1.tvdb"), voc.fingerprint())
+        .unwrap();
+    let mut q = Database::new(ScoringType::L1, voc.word_count() as u32, DirectIndex::None).unwrap();
+    for b in queries {
+        q.add(b.clone(), None).unwrap();
+    }
+    q.save(dir.join("query-real-l1-queries.tvdb"), voc.fingerprint())
+        .unwrap();
+    eprintln!("real workload exported to {}", dir.display());
 }
 
 // ---------------------------------------------------------------------------------------
