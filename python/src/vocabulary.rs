@@ -50,7 +50,7 @@ impl PyVocabulary {
     #[pyo3(signature = (descriptors, k = 10, L = 5, weighting = "tf-idf", scoring = "l1", seed = 0, *, progress = None))]
     fn train(
         py: Python<'_>,
-        descriptors: Vec<Bound<'_, PyAny>>,
+        descriptors: &Bound<'_, PyAny>,
         k: u32,
         L: u32,
         weighting: &str,
@@ -58,9 +58,16 @@ impl PyVocabulary {
         seed: u64,
         progress: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        if descriptors.hasattr("ndim")? {
+            return Err(invalid(
+                "descriptors",
+                "give a list with one (N, 32) uint8 array per training image, not one array \
+                 (the IDF weights count the images a word occurs in)",
+            ));
+        }
         let images: Vec<Vec<Descriptor>> = descriptors
-            .iter()
-            .map(descriptors_from_array)
+            .try_iter()?
+            .map(|d| descriptors_from_array(&d?))
             .collect::<PyResult<_>>()?;
         let params = TrainParams {
             k,

@@ -50,6 +50,12 @@ def test_loop_detector_state_round_trips(tmp_path, vocabulary, drive):
     a.save(tmp_path / "state.tvls")
     b = tv.LoopDetector.load(tmp_path / "state.tvls", vocabulary)
     assert len(b) == 20 and b.params == a.params
+    data = (tmp_path / "state.tvls").read_bytes()
+    for name, content in {"empty": b"", "truncated": data[: len(data) // 3],
+                          "flipped": data[:50] + bytes([data[50] ^ 4]) + data[51:]}.items():
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(tv.CorruptFileError):
+            tv.LoopDetector.load(tmp_path / name, vocabulary)
     for i, (k, d) in enumerate(f[20:], start=20):
         ra = a.insert_and_report(i, float(i), k, d)
         rb = b.insert_and_report(i, float(i), k, d)

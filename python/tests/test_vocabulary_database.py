@@ -24,6 +24,10 @@ def test_training_is_deterministic_and_validated(frames):
         tv.Vocabulary.train(d, weighting="bm25", progress=False)
     with pytest.raises(ValueError):
         tv.Vocabulary.train([np.zeros((3, 31), np.uint8)], progress=False)
+    with pytest.raises(ValueError, match="one .* array per training image"):
+        tv.Vocabulary.train(np.concatenate(d), progress=False)
+    with pytest.raises(tv.ThermalVprError):
+        tv.Vocabulary.train([], progress=False)
 
 
 def test_training_reports_progress(frames):
