@@ -5,24 +5,32 @@ query workload, top 5, L1, one thread: `query_real_top5/L1/1_thread`; and the tr
 1000 descriptors: `transform_1000_wall/thermal-vpr` and `.../thermal-vpr_direct_index_levelsup4`)
 with `TVPR_BENCH_EXPORT` set, so that the query bench writes its database and queries. This
 script then times the same calls from Python on the same inputs, in the same order (the
-benches cycle through their inputs), and prints each Python figure beside criterion's
-estimate (mean, from `target/criterion/.../new/estimates.json`) and their ratio.
+benches cycle through their inputs), alternating with the same library calls looped in Rust
+inside the extension (`_native._time_*`: same binary, same inputs, same machine state), and
+prints the Python figure, the Rust figure and their ratio, with criterion's median estimate
+(`target/criterion/.../new/estimates.json`) beside for reference. Python and Rust samples
+alternate because this shared 2-core machine drifts by up to ±40 % between runs a minute apart
+(two runs of the sequential version gave ratios of 0.6 to 1.8 for the same code).
 
-Timing: `timeit` over whole passes of the inputs, best of 7 repeats of at least 0.5 s each
-(per call = pass time / inputs). The target of issue 17 is a ratio ≤ 1.1.
+Timing: per call, the median over 30 pairs of samples (each sample whole passes of the inputs
+lasting at least 0.1 s). The transforms are timed before the 10k-entry database is loaded (the
+Rust transform bench is a process of its own, without that database in memory). The target of
+issue 17 is a Python/Rust ratio ≤ 1.1.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
-import timeit
+import time
 from pathlib import Path
 
 import numpy as np
 
 import thermal_vpr as tv
+from thermal_vpr import _native
 
 
 def read_dump(path: Path):
@@ -39,24 +47,34 @@ def read_dump(path: Path):
     return images
 
 
-def per_call(fn, inputs, min_seconds=0.5, repeats=7):
-    """Best-of-`repeats` seconds per call of `fn` over whole passes of `inputs`."""
+def paired(python_pass, rust_passes, inputs, samples=30, min_sample_seconds=0.1):
+    """Median seconds per call, Python and Rust, over `samples` pairs of samples taken
+    alternately (a Python sample, then a Rust one: both see the same machine state). A sample
+    is whole passes over `inputs` lasting at least `min_sample_seconds`; `python_pass()` runs
+    one pass in Python, `rust_passes(n)` returns the seconds of n passes looped in Rust inside
+    the extension. The garbage collector is off while timing, as in timeit."""
+    python_pass()  # warm-up
+    t0 = time.perf_counter()
+    python_pass()
+    passes = max(1, int(np.ceil(min_sample_seconds / (time.perf_counter() - t0))))
+    py_times, rust_times = [], []
+    gc.disable()
+    try:
+        for _ in range(samples):
+            t0 = time.perf_counter()
+            for _ in range(passes):
+                python_pass()
+            py_times.append((time.perf_counter() - t0) / (passes * len(inputs)))
+            rust_times.append(rust_passes(passes) / (passes * len(inputs)))
+    finally:
+        gc.enable()
+    return float(np.median(py_times)), float(np.median(rust_times))
 
-    def one_pass():
-        for x in inputs:
-            fn(x)
 
-    timer = timeit.Timer(one_pass)
-    number, _ = timer.autorange()
-    number = max(number, int(np.ceil(min_seconds / max(timer.timeit(1), 1e-9))))
-    best = min(timer.repeat(repeat=repeats, number=number))
-    return best / (number * len(inputs))
-
-
-def criterion_mean(root: Path, group: str, function: str) -> float:
-    """Criterion's mean estimate in seconds for `group`/`function`."""
+def criterion_median(root: Path, group: str, function: str) -> float:
+    """Criterion's median estimate in seconds for `group`/`function`."""
     d = root / group / function.replace("/", "_") / "new" / "estimates.json"
-    return json.loads(d.read_text())["mean"]["point_estimate"] * 1e-9
+    return json.loads(d.read_text())["median"]["point_estimate"] * 1e-9
 
 
 def main() -> int:
@@ -67,35 +85,51 @@ def main() -> int:
     args = ap.parse_args()
 
     rows = []
+    tvoc = tv.Vocabulary.load(args.cache / "drive-k10l5.tvoc")
+    descs = read_dump(args.cache / "drive-opencv-orb1000-fast4.bin")
+    descs = descs[1:] + descs[:1]  # the bench's order: i = 1, 2, ..., 0
+    assert all(len(d) == 1000 for d in descs)
+
+    def bow_pass():
+        for d in descs:
+            tvoc.bow(d)
+
+    def transform_pass():
+        for d in descs:
+            tvoc.transform(d, 4)
+
+    rows.append(("Vocabulary.bow, 1000 descriptors",
+                 *paired(bow_pass, lambda n: _native._time_transform(tvoc, descs, n), descs),
+                 criterion_median(args.criterion, "transform_1000_wall", "thermal-vpr")))
+    rows.append(("Vocabulary.transform, 1000 descriptors, levels_up 4",
+                 *paired(transform_pass,
+                         lambda n: _native._time_transform(tvoc, descs, n, levels_up=4), descs),
+                 criterion_median(args.criterion, "transform_1000_wall",
+                                  "thermal-vpr_direct_index_levelsup4")))
+
     voc = tv.Vocabulary.load(args.export / "query-real-l1.tvv")
     db = tv.Database.load(args.export / "query-real-l1.tvdb", voc)
     qdb = tv.Database.load(args.export / "query-real-l1-queries.tvdb", voc)
     queries = [qdb.entry_bow(i) for i in range(len(qdb))]
     queries = queries[1:] + queries[:1]  # the bench's order: k = 1, 2, ..., 0
     assert len(db) == 10_000 and len(queries) == 64
+
+    def query_pass():
+        for q in queries:
+            db.query(q, 5)
+
     rows.append(("Database.query, 10k entries, top 5 (L1)",
-                 per_call(lambda q: db.query(q, 5), queries),
-                 criterion_mean(args.criterion, "query_real_top5", "L1/1_thread")))
+                 *paired(query_pass, lambda n: _native._time_query(db, queries, 5, n), queries),
+                 criterion_median(args.criterion, "query_real_top5", "L1/1_thread")))
 
-    tvoc = tv.Vocabulary.load(args.cache / "drive-k10l5.tvoc")
-    descs = read_dump(args.cache / "drive-opencv-orb1000-fast4.bin")
-    descs = descs[1:] + descs[:1]
-    assert all(len(d) == 1000 for d in descs)
-    rows.append(("Vocabulary.bow, 1000 descriptors",
-                 per_call(tvoc.bow, descs),
-                 criterion_mean(args.criterion, "transform_1000_wall", "thermal-vpr")))
-    rows.append(("Vocabulary.transform, 1000 descriptors, levels_up 4",
-                 per_call(lambda d: tvoc.transform(d, 4), descs),
-                 criterion_mean(args.criterion, "transform_1000_wall",
-                                "thermal-vpr_direct_index_levelsup4")))
-
-    print(f"{'call':52} {'Python':>10} {'Rust':>10} {'ratio':>6}")
+    print(f"{'call':52} {'Python':>10} {'Rust':>10} {'ratio':>6} {'criterion':>10} {'ratio':>6}")
     worst = 0.0
-    for name, py, rust in rows:
-        ratio = py / rust
-        worst = max(worst, ratio)
-        print(f"{name:52} {py * 1e6:8.1f} µs {rust * 1e6:8.1f} µs {ratio:6.3f}")
-    print(f"worst ratio {worst:.3f} (target ≤ 1.1)")
+    for name, py, rust, crit in rows:
+        worst = max(worst, py / rust)
+        print(f"{name:52} {py * 1e6:7.1f} µs {rust * 1e6:7.1f} µs {py / rust:6.3f} "
+              f"{crit * 1e6:7.1f} µs {py / crit:6.3f}")
+    print(f"worst ratio to the interleaved Rust loop {worst:.3f} (target ≤ 1.1); the criterion "
+          "column is the bench run just before, for reference")
     return 0
 
 

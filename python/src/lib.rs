@@ -6,6 +6,7 @@
 //! arrays go in and out (see [`arrays`]).
 
 mod arrays;
+mod bench;
 mod bow;
 mod database;
 mod dataset;
@@ -43,5 +44,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dataset::register(m)?;
     eval::register(m)?;
     synth::register(m)?;
+    bench::register(m)?;
     Ok(())
 }
