@@ -4,7 +4,8 @@
 //! preprocessing, ORB extraction, BoW transform, indexing, top-10 queries, recall and PR.
 //!
 //! Run: `cargo bench --bench eval` (criterion, 10 samples of one study each; the world is
-//! generated into `.cache/demo` by the first run, as `tvpr demo` does, and reused).
+//! generated into `.cache/demo` by the first run, as `tvpr demo` does, and reused). Under
+//! `cargo test` (one unmeasured run, to check the bench works) it uses the reduced demo world.
 //! The measured time of a sample is the study's own clock minus its frame loading
 //! (`total_s − load_frames_s`), through `iter_custom`; the stage breakdown of the last run
 //! is printed after the bench.
@@ -40,11 +41,25 @@ fn post_load(r: &StudyResult) -> Duration {
     Duration::from_secs_f64(r.timings.total_s - r.timings.load_frames_s)
 }
 
+/// Whether criterion is measuring: `cargo bench` passes `--bench` to the bench binary, while
+/// `cargo test` (which runs every bench once, as a check that it works) does not.
+fn measuring() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut world = WorldParams::demo(1);
+    if !measuring() {
+        // Test mode runs the same code on the reduced demo world of `tests/demo.rs` (300 m at
+        // 320×256): generating the full one takes 140 s of every test run on two cores, and
+        // no figure is taken from this run (the measured figures are `cargo bench`'s).
+        world.length_m = 300.0;
+        world.camera = world.camera.scaled(320, 256);
+    }
     let (dir, cached) = cached_world(
         &root.join(".cache/demo"),
-        &WorldParams::demo(1),
+        &world,
         &TimeOfDay::standard(),
         EVAL_PREFIX,
         &thermal_vpr::NoProgress,

@@ -74,8 +74,8 @@ pub fn frame_to_array<'py>(py: Python<'py>, frame: ThermalFrame) -> Bound<'py, P
         .into_pyarray(py)
 }
 
-/// Descriptors from an `(N, 32) uint8` array (also accepts `(0, 32)` and `(0,)`-shaped empty
-/// arrays of `uint8`).
+/// Descriptors from an `(N, 32) uint8` array (any empty 2-D `uint8` array is no descriptors);
+/// read in place when C-contiguous, and copied once into the 32-byte-aligned `Descriptor`s.
 pub fn descriptors_from_array(array: &Bound<'_, PyAny>) -> PyResult<Vec<Descriptor>> {
     let a = array.extract::<PyReadonlyArray2<'_, u8>>().map_err(|_| {
         invalid(
