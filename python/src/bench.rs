@@ -34,9 +34,7 @@ fn _time_query(
 ) -> PyResult<f64> {
     let queries: Vec<BowVector> = queries.iter().map(|q| q.inner.clone()).collect();
     py.detach(|| -> PyResult<f64> {
-        let db = database.inner.read().map_err(|_| {
-            pyo3::exceptions::PyRuntimeError::new_err("the database lock is poisoned")
-        })?;
+        let db = database.read()?;
         let t0 = Instant::now();
         for _ in 0..passes {
             for q in &queries {

@@ -65,7 +65,8 @@ impl PyDatabase {
         }
     }
 
-    fn read(&self) -> PyResult<RwLockReadGuard<'_, Database>> {
+    /// The database, shared (waits for a running `add` or `remove`).
+    pub(crate) fn read(&self) -> PyResult<RwLockReadGuard<'_, Database>> {
         self.inner
             .read()
             .map_err(|_| PyRuntimeError::new_err("the database lock is poisoned"))

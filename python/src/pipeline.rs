@@ -231,9 +231,7 @@ impl PyPipeline {
     ) -> PyResult<Ranked<'py>> {
         let frame = frame_from_array(frame, bit_depth)?;
         let results = py.detach(|| -> PyResult<_> {
-            let db = database.inner.read().map_err(|_| {
-                pyo3::exceptions::PyRuntimeError::new_err("the database lock is poisoned")
-            })?;
+            let db = database.read()?;
             self.inner.query(&db, &frame, top_n).or_raise()
         })?;
         Ok(ranked(py, &results))
