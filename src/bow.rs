@@ -67,6 +67,11 @@ impl BowVector {
         &self.0
     }
 
+    /// Heap bytes held (the capacity of the pair list).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.0.capacity() * std::mem::size_of::<(WordId, WordValue)>()
+    }
+
     /// Number of distinct words.
     pub fn len(&self) -> usize {
         self.0.len()
@@ -130,6 +135,12 @@ impl FeatureVector {
     /// The `(node, features)` entries, sorted by node id.
     pub fn entries(&self) -> &[(NodeId, Vec<u32>)] {
         &self.0
+    }
+
+    /// Heap bytes held (capacities, not lengths).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.0.capacity() * std::mem::size_of::<(NodeId, Vec<u32>)>()
+            + self.0.iter().map(|(_, l)| l.capacity() * 4).sum::<usize>()
     }
 
     /// Checks the invariant of a direct index (what [`from_pairs`](Self::from_pairs) of a

@@ -14,6 +14,7 @@
 
 pub mod cpu_time;
 pub mod native_drive;
+pub mod scale;
 
 use std::path::{Path, PathBuf};
 

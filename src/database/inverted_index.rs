@@ -213,12 +213,21 @@ impl PostingList {
         })
     }
 
-    /// Calls `f(base slot, postings)` for each block's run of postings with slots below
-    /// `limit` (`None`: all of them).
+    /// Calls `f(base slot, postings)` for each block's run of postings with slots from
+    /// `from` (a multiple of [`BLOCK`]) up to `limit` (`None`: all of them).
     #[inline(always)]
-    pub fn for_each_run(&self, limit: Option<usize>, mut f: impl FnMut(usize, &[Posting])) {
+    pub fn for_each_run(
+        &self,
+        from: usize,
+        limit: Option<usize>,
+        mut f: impl FnMut(usize, &[Posting]),
+    ) {
+        debug_assert_eq!(from % BLOCK, 0);
         if self.more.is_empty() && limit.is_none() {
-            f((self.first_block as usize) << 16, &self.postings);
+            let base = (self.first_block as usize) << 16;
+            if base >= from {
+                f(base, &self.postings);
+            }
             return;
         }
         let limit = limit.unwrap_or(usize::MAX);
@@ -226,6 +235,9 @@ impl PostingList {
             let base = (block as usize) << 16;
             if base >= limit {
                 break;
+            }
+            if base < from {
+                continue;
             }
             if base + BLOCK > limit {
                 let cut = limit - base;
@@ -253,9 +265,16 @@ impl PostingList {
 const PREFETCH_LINES: usize = 64;
 
 /// Word → postings.
+///
+/// The lists live in one vector, found through a map from word to list index: the map's
+/// table (8 bytes and a control byte per word: ~0.5 MiB for 60,000 words) stays in cache, so
+/// looking up the ~1000 lists of a query or an added entry costs a cache hit each, not a miss
+/// into a table of 100-byte lists.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct InvertedIndex {
-    lists: FxHashMap<WordId, PostingList>,
+    /// Word → index into `lists`.
+    words: FxHashMap<WordId, u32>,
+    lists: Vec<PostingList>,
     postings: usize,
 }
 
@@ -263,13 +282,13 @@ impl InvertedIndex {
     /// The postings of `word`, if any entry (live or removed but not yet compacted) has it.
     #[inline]
     pub fn get(&self, word: WordId) -> Option<&PostingList> {
-        self.lists.get(&word)
+        self.words.get(&word).map(|&i| &self.lists[i as usize])
     }
 
     /// Number of lists in dense form.
     #[cfg(test)]
     pub fn lists_dense(&self) -> usize {
-        self.lists.values().filter(|l| l.dense().is_some()).count()
+        self.lists.iter().filter(|l| l.dense().is_some()).count()
     }
 
     /// Total number of postings, removed slots included.
@@ -277,30 +296,76 @@ impl InvertedIndex {
         self.postings
     }
 
-    /// Reserves room for `additional` more postings of `word`.
-    pub fn reserve(&mut self, word: WordId, additional: usize) {
-        let list = self.lists.entry(word).or_default();
-        let additional = additional.min(DENSE_MIN);
-        list.postings.reserve_exact(additional);
+    /// Heap bytes held: the lists' buffers (capacities), the list headers and the word map's
+    /// table (one control byte and one `(word, index)` pair per bucket, taken as its
+    /// capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.words.capacity() * (std::mem::size_of::<(WordId, u32)>() + 1)
+            + self.lists.capacity() * std::mem::size_of::<PostingList>()
+            + self
+                .lists
+                .iter()
+                .map(|l| {
+                    l.postings.capacity() * std::mem::size_of::<Posting>()
+                        + l.more.capacity() * std::mem::size_of::<(u32, u32)>()
+                        + l.dense.capacity() * std::mem::size_of::<f32>()
+                })
+                .sum::<usize>()
     }
 
-    /// Asks the processor to start loading the place where `word`'s next posting goes (a
-    /// hint; see [`crate::prefetch`]).
-    #[inline]
-    pub fn prefetch_tail(&self, word: WordId) {
-        if let Some(list) = self.lists.get(&word) {
-            if list.dense.is_empty() {
-                crate::prefetch::slice(&list.postings[list.postings.len().saturating_sub(1)..], 1);
-            } else {
-                crate::prefetch::slice(&list.dense[list.dense.len().saturating_sub(1)..], 1);
-            }
+    /// Releases the spare capacity of every list (left by appends).
+    pub fn shrink_to_fit(&mut self) {
+        for l in &mut self.lists {
+            l.postings.shrink_to_fit();
+            l.more.shrink_to_fit();
+            l.dense.shrink_to_fit();
         }
+        self.lists.shrink_to_fit();
+        self.words.shrink_to_fit();
+    }
+
+    /// The index of `word`'s list, created empty if it has none.
+    #[inline]
+    fn list_index(&mut self, word: WordId) -> usize {
+        let lists = &mut self.lists;
+        *self.words.entry(word).or_insert_with(|| {
+            lists.push(PostingList::default());
+            (lists.len() - 1) as u32
+        }) as usize
+    }
+
+    /// Reserves room for exactly `additional` more sparse postings of `word` (a list that
+    /// turns dense drops that buffer).
+    pub fn reserve(&mut self, word: WordId, additional: usize) {
+        let i = self.list_index(word);
+        self.lists[i].postings.reserve_exact(additional);
+    }
+
+    /// Appends the postings of one entry: `(word, value)` for each of its words, all at
+    /// `slot`, which must be greater than every slot already in the lists (entries are added
+    /// in increasing slot order).
+    pub fn push_entry(&mut self, words: &[(WordId, f32)], slot: Slot) {
+        let indices: Vec<u32> = words
+            .iter()
+            .map(|&(word, _)| self.list_index(word) as u32)
+            .collect();
+        for (k, (&i, &(_, value))) in indices.iter().zip(words).enumerate() {
+            // The lists are scattered in memory: request the end of the list eight words
+            // ahead, where its posting will go, so that the pushes do not wait on it.
+            if let Some(&ahead) = indices.get(k + 8) {
+                self.lists[ahead as usize].prefetch_tail();
+            }
+            self.lists[i as usize].push(slot, value);
+        }
+        self.postings += words.len();
     }
 
     /// Appends a posting; `slot` must be greater than every slot already in the list (the
     /// caller adds entries in increasing slot order).
+    #[cfg(test)]
     pub fn push(&mut self, word: WordId, slot: Slot, value: f32) {
-        self.lists.entry(word).or_default().push(slot, value);
+        let i = self.list_index(word);
+        self.lists[i].push(slot, value);
         self.postings += 1;
     }
 
@@ -309,12 +374,38 @@ impl InvertedIndex {
     /// it keeps, so the lists stay sorted. O(postings).
     pub fn remap(&mut self, map: &[Slot]) {
         let mut postings = 0;
-        self.lists.retain(|_, list| {
+        // New index of each old list (u32::MAX: freed).
+        let mut renumber = Vec::with_capacity(self.lists.len());
+        let mut kept = 0u32;
+        for list in &mut self.lists {
             list.remap(map);
             postings += list.len();
-            list.len() > 0
+            if list.len() > 0 {
+                renumber.push(kept);
+                kept += 1;
+            } else {
+                renumber.push(u32::MAX);
+            }
+        }
+        self.lists.retain(|l| l.len() > 0);
+        self.words.retain(|_, i| {
+            *i = renumber[*i as usize];
+            *i != u32::MAX
         });
         self.postings = postings;
+    }
+}
+
+impl PostingList {
+    /// Asks the processor to start loading the place where the list's next posting goes (a
+    /// hint; see [`crate::prefetch`]).
+    #[inline]
+    fn prefetch_tail(&self) {
+        if self.dense.is_empty() {
+            crate::prefetch::slice(&self.postings[self.postings.len().saturating_sub(1)..], 1);
+        } else {
+            crate::prefetch::slice(&self.dense[self.dense.len().saturating_sub(1)..], 1);
+        }
     }
 }
 
@@ -464,7 +555,7 @@ mod tests {
         ] {
             let mut got = Vec::new();
             let limit = Some(limit).filter(|&l| l != 300_000);
-            list.for_each_run(limit, |base, postings| {
+            list.for_each_run(0, limit, |base, postings| {
                 for p in postings {
                     got.push((base + p.offset(), p.value()));
                 }
@@ -533,7 +624,7 @@ mod tests {
             assert_eq!(list.has_negative(), want.has_negative(), "case {case}");
             for limit in [0usize, 1000, 65_536, 100_000, 200_000] {
                 let mut a = Vec::new();
-                list.for_each_run(Some(limit), |base, p| {
+                list.for_each_run(0, Some(limit), |base, p| {
                     a.extend(p.iter().map(|p| base + p.offset()))
                 });
                 let b: Vec<_> = expected

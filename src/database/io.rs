@@ -123,6 +123,36 @@ impl Database {
         Self::parse(&bytes, &path.display().to_string(), expected_fingerprint)
     }
 
+    /// [`load`](Self::load) through a read-only memory map of the file instead of a copy in
+    /// memory: the file's pages stay in the page cache, which the kernel can reclaim, so
+    /// the peak memory is the database's own (16 bytes per stored word plus the inverted
+    /// index) rather than that plus the file (12 bytes per word). The file is still parsed
+    /// and checked completely, and the posting lists rebuilt, so the time is `load`'s less
+    /// the copy. Use it for databases of millions of entries.
+    ///
+    /// # Safety
+    ///
+    /// The file must not be modified or truncated by anyone while this call runs (the
+    /// database keeps no reference to the map afterwards): a change to the mapped pages
+    /// would be read unchecked, and a truncation makes the next access fault with `SIGBUS`.
+    /// This is the usual contract of memory-mapped files (`memmap2::Mmap::map`); use
+    /// [`load`](Self::load) when it cannot be guaranteed.
+    pub unsafe fn load_mapped(
+        path: impl AsRef<Path>,
+        expected_fingerprint: Option<u64>,
+    ) -> Result<Self> {
+        let path = path.as_ref();
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        if file.metadata().map_err(|e| Error::io(path, e))?.len() == 0 {
+            // An empty file cannot be mapped; `parse` reports it as truncated.
+            return Self::parse(&[], &path.display().to_string(), expected_fingerprint);
+        }
+        // SAFETY: the caller guarantees that the file is not changed while it is mapped, and
+        // the map is dropped before this function returns.
+        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
+        Self::parse(&map, &path.display().to_string(), expected_fingerprint)
+    }
+
     /// [`load`](Self::load) from bytes in memory (errors name the source `<memory>`).
     pub fn from_bytes(bytes: &[u8], expected_fingerprint: Option<u64>) -> Result<Self> {
         Self::parse(bytes, "<memory>", expected_fingerprint)

@@ -30,13 +30,16 @@
 //! id, so a query is deterministic.
 
 mod direct_index;
+mod early_termination;
 mod inverted_index;
 pub mod io;
 pub mod manifest;
+mod memory;
 pub mod query;
 
 pub use direct_index::DirectIndex;
 pub use manifest::Manifest;
+pub use memory::MemoryUsage;
 pub use query::{QueryResult, ThresholdedResults, MIN_COMMON_WORDS};
 
 use crate::bow::{BowVector, FeatureVector};
@@ -111,6 +114,9 @@ pub struct Database {
     slot_ids: Vec<EntryId>,
     /// Magnitudes of each slot's vector.
     stats: Vec<EntryStats>,
+    /// The largest of each magnitude over every entry ever added (bounds of all of them; not
+    /// lowered by removals).
+    largest: EntryStats,
     /// The entry in each slot; `None` once removed.
     entries: Vec<Option<Entry>>,
     /// Number of live entries.
@@ -139,6 +145,7 @@ impl Database {
             next_id: 0,
             slot_ids: Vec::new(),
             stats: Vec::new(),
+            largest: EntryStats::default(),
             entries: Vec::new(),
             live: 0,
             live_postings: 0,
@@ -231,20 +238,22 @@ impl Database {
     /// Appends an already validated entry with an id greater than every id present.
     fn push_entry(&mut self, id: EntryId, entry: Entry) {
         let slot = self.entries.len() as Slot;
-        let words = entry.bow.entries();
-        for (k, &(word, value)) in words.iter().enumerate() {
-            // The lists are scattered in memory: request the end of the list eight words
-            // ahead, where its posting will go, so that the pushes do not wait on it.
-            if let Some(&(ahead, _)) = words.get(k + 8) {
-                self.index.prefetch_tail(ahead);
-            }
-            self.index
-                .push(word, slot, query::posting_value(self.scoring, value));
-        }
+        let scoring = self.scoring;
+        let values: Vec<(crate::bow::WordId, f32)> = entry
+            .bow
+            .entries()
+            .iter()
+            .map(|&(word, value)| (word, query::posting_value(scoring, value)))
+            .collect();
+        self.index.push_entry(&values, slot);
         self.live_postings += entry.bow.len();
         self.live += 1;
         self.slot_ids.push(id);
-        self.stats.push(EntryStats::of(&entry.bow));
+        let stats = EntryStats::of(&entry.bow);
+        self.largest.norm1 = self.largest.norm1.max(stats.norm1);
+        self.largest.max_abs_ln = self.largest.max_abs_ln.max(stats.max_abs_ln);
+        self.largest.words = self.largest.words.max(stats.words);
+        self.stats.push(stats);
         self.entries.push(Some(entry));
     }
 

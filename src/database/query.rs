@@ -90,6 +90,13 @@ pub(crate) fn posting_value(scoring: ScoringType, w: f64) -> f32 {
     }
 }
 
+/// A query value as L1's phase 1 sums it: rounded to f32, at least f32's least subnormal (so
+/// that every term min(q̃, d̃) of a present word is positive).
+#[inline(always)]
+pub(super) fn l1_query_value(q: f64) -> f32 {
+    (q as f32).max(f32::from_bits(1))
+}
+
 /// The answer of [`Database::query_at_least`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ThresholdedResults {
@@ -103,7 +110,7 @@ pub struct ThresholdedResults {
 /// A candidate: bounds of its "goodness" (the score, negated for KL, so higher is better),
 /// then its exact score once re-scored.
 #[derive(Clone, Copy)]
-struct Candidate {
+pub(super) struct Candidate {
     low: f64,
     high: f64,
     score: f64,
@@ -113,7 +120,7 @@ struct Candidate {
 
 /// Per-thread buffers reused across queries.
 #[derive(Default)]
-struct Scratch {
+pub(super) struct Scratch {
     /// Phase-1 sum per slot (every scoring but L1).
     sums: Vec<f64>,
     /// Phase-1 sum of min(q, d) per slot (L1).
@@ -128,7 +135,7 @@ struct Scratch {
 
 /// Largest vocabulary whose query is re-scored through a dense table (16 MiB of f64 per
 /// thread at most).
-const DENSE_QUERY_MAX_WORDS: usize = 1 << 21;
+pub(super) const DENSE_QUERY_MAX_WORDS: usize = 1 << 21;
 
 thread_local! {
     /// The calling thread's query buffers (sized to the largest database it has queried).
@@ -136,7 +143,7 @@ thread_local! {
 }
 
 /// Magnitudes of the query vector used in the error bound.
-struct QueryStats {
+pub(super) struct QueryStats {
     stats: EntryStats,
     /// Whether a posting list of the query's words holds a negative value (only KL's can).
     negative: bool,
@@ -146,14 +153,14 @@ struct QueryStats {
     kl_all_missing: f64,
 }
 
-const F32_UNIT: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴
-const F64_UNIT: f64 = f64::EPSILON; // 2⁻⁵²
+pub(super) const F32_UNIT: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴
+pub(super) const F64_UNIT: f64 = f64::EPSILON; // 2⁻⁵²
 /// Relative error of a stored posting value: f32 rounding (2⁻²⁴), then bfloat16 rounding
 /// (2⁻⁸ of the f32), with room to spare: 2⁻⁸ + 2⁻²³.
-const VALUE_UNIT: f64 = 1.0 / 256.0 + 1.0 / (1u64 << 23) as f64;
+pub(super) const VALUE_UNIT: f64 = 1.0 / 256.0 + 1.0 / (1u64 << 23) as f64;
 /// Absolute error of a stored value at or below bfloat16's normal range (spacing 2⁻¹³³, and
 /// the floor of 0 at 2⁻¹³³): 2⁻¹³².
-const VALUE_ABS: f64 = 1.0 / (1u128 << 66) as f64 / (1u128 << 66) as f64;
+pub(super) const VALUE_ABS: f64 = 1.0 / (1u128 << 66) as f64 / (1u128 << 66) as f64;
 
 impl Database {
     /// The best `max_results` entries for `bow` (all matching entries when `max_results` is
@@ -211,7 +218,8 @@ impl Database {
         Ok(ThresholdedResults { results, best })
     }
 
-    /// [`query_with`](Self::query_with) on the calling thread's scratch buffers.
+    /// [`query_with`](Self::query_with) on the calling thread's scratch buffers, over all
+    /// slots.
     fn query_scratch(
         &self,
         bow: &BowVector,
@@ -219,9 +227,26 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
+        self.query_part(bow, max_results, max_id, min_score, 0..usize::MAX)
+    }
+
+    /// [`query_with`](Self::query_with) on the calling thread's scratch buffers.
+    fn query_part(
+        &self,
+        bow: &BowVector,
+        max_results: usize,
+        max_id: Option<EntryId>,
+        min_score: Option<f64>,
+        part: std::ops::Range<usize>,
+    ) -> (Vec<QueryResult>, Option<QueryResult>) {
         SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => self.query_with(&mut scratch, bow, max_results, max_id, min_score),
-            Err(_) => self.query_with(&mut Scratch::default(), bow, max_results, max_id, min_score),
+            Ok(mut scratch) => {
+                self.query_with(&mut scratch, bow, max_results, max_id, min_score, part)
+            }
+            Err(_) => {
+                let mut scratch = Scratch::default();
+                self.query_with(&mut scratch, bow, max_results, max_id, min_score, part)
+            }
         })
     }
 
@@ -239,9 +264,54 @@ impl Database {
             .collect()
     }
 
-    /// The query: the top `max_results` (all when 0) and, with `min_score`, only those at
-    /// least as good as it, plus the exact best entry of all (computed only with
-    /// `min_score`).
+    /// [`query`](Self::query) with the one query split across the threads of the current
+    /// rayon pool: each thread scores a contiguous range of entries (whole blocks of 65,536
+    /// slots, so a database of at most 65,536 entries runs on one thread) and returns the
+    /// exact top `max_results` of its range; the merged, re-sorted lists give the exact top
+    /// `max_results` of all. The answer is [`query`](Self::query)'s, entry for entry and bit
+    /// for bit.
+    ///
+    /// For one large database queried by one caller at a time (a city-scale map): latency
+    /// falls with the threads while the total work stays that of one query. For many
+    /// queries, [`query_batch`](Self::query_batch) (one query per thread) has the better
+    /// throughput. Fails as [`query`](Self::query) does.
+    pub fn query_parallel(
+        &self,
+        bow: &BowVector,
+        max_results: usize,
+        max_id: Option<EntryId>,
+    ) -> Result<Vec<QueryResult>> {
+        self.check_bow(bow, "query")?;
+        let blocks = self.slot_ids.len().div_ceil(BLOCK);
+        let parts = rayon::current_num_threads().min(blocks);
+        if parts <= 1 {
+            return Ok(self.query_scratch(bow, max_results, max_id, None).0);
+        }
+        let mut merged: Vec<QueryResult> = (0..parts)
+            .into_par_iter()
+            .map(|k| {
+                let range = (blocks * k / parts * BLOCK)..(blocks * (k + 1) / parts * BLOCK);
+                self.query_part(bow, max_results, max_id, None, range).0
+            })
+            .flatten()
+            .collect();
+        // Slots increase with entry ids, so ties break by entry id as `query` breaks them by
+        // slot.
+        let scoring = self.scoring;
+        merged.sort_unstable_by(|a, b| {
+            scoring
+                .cmp_best_first(a.score, b.score)
+                .then(a.entry.cmp(&b.entry))
+        });
+        if max_results > 0 {
+            merged.truncate(max_results);
+        }
+        Ok(merged)
+    }
+
+    /// The query over the slots of `part` (its start a multiple of [`BLOCK`]): the top
+    /// `max_results` (all when 0) and, with `min_score`, only those at least as good as it,
+    /// plus the exact best entry of all (computed only with `min_score`).
     fn query_with(
         &self,
         scratch: &mut Scratch,
@@ -249,11 +319,17 @@ impl Database {
         max_results: usize,
         max_id: Option<EntryId>,
         min_score: Option<f64>,
+        part: std::ops::Range<usize>,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
+        debug_assert_eq!(part.start % BLOCK, 0);
         let limit = match max_id {
             Some(m) => self.slot_ids.partition_point(|&id| id < m),
             None => self.slot_ids.len(),
-        };
+        }
+        .min(part.end);
+        // Slots `lo..limit` are scored; the buffers are indexed by slot − lo.
+        let lo = part.start.min(limit);
+        let n = limit - lo;
         let min_common = match self.scoring {
             ScoringType::ChiSquare | ScoringType::Bhattacharyya => MIN_COMMON_WORDS,
             _ => 1,
@@ -268,29 +344,36 @@ impl Database {
         sums.clear();
         counts.clear();
         if counted {
-            sums.resize(limit, 0.0);
-            counts.resize(limit, 0);
+            sums.resize(n, 0.0);
+            counts.resize(n, 0);
         } else {
             // Whole blocks, so that a run's slots index a fixed-size array (no bounds check
             // per posting); only the slots below `limit` are zeroed and read.
-            let padded = limit.div_ceil(BLOCK) * BLOCK;
+            let padded = n.div_ceil(BLOCK) * BLOCK;
             if mins.len() < padded {
                 mins.resize(padded, 0.0);
             }
-            mins[..limit].fill(0.0);
+            mins[..n].fill(0.0);
         }
         let (s, c) = (&mut sums[..], &mut counts[..]);
         // Whether a list of the query's words holds a negative value (L1's never do).
         let negative = match self.scoring {
             ScoringType::L1 => {
-                self.accumulate_l1(bow, mins, limit);
+                if max_results > 0 && min_score.is_none() {
+                    let table = &mut scratch.q_dense;
+                    if let Some(r) = self.query_l1_early(mins, table, bow, max_results, lo, limit) {
+                        return (r, None);
+                    }
+                } else {
+                    self.accumulate_l1(bow, mins, lo, limit);
+                }
                 false
             }
             ScoringType::L2 | ScoringType::Dot | ScoringType::Kl => {
-                self.accumulate(bow, s, c, |q, d| q * d)
+                self.accumulate(bow, s, c, lo, |q, d| q * d)
             }
-            ScoringType::ChiSquare => self.accumulate(bow, s, c, |q, d| q * d / (q + d)),
-            ScoringType::Bhattacharyya => self.accumulate(bow, s, c, |q, d| (q * d).sqrt()),
+            ScoringType::ChiSquare => self.accumulate(bow, s, c, lo, |q, d| q * d / (q + d)),
+            ScoringType::Bhattacharyya => self.accumulate(bow, s, c, lo, |q, d| (q * d).sqrt()),
         };
 
         let qs = QueryStats {
@@ -308,18 +391,19 @@ impl Database {
         };
         let candidates = &mut scratch.candidates;
         candidates.clear();
-        for slot in 0..limit {
-            let count = if counted { scratch.counts[slot] } else { 0 };
+        for rel in 0..n {
+            let slot = lo + rel;
+            let count = if counted { scratch.counts[rel] } else { 0 };
             let shares = if counted {
                 count >= min_common
             } else {
-                scratch.mins[slot] != 0.0
+                scratch.mins[rel] != 0.0
             };
             if shares && self.entries[slot].is_some() {
                 let sum = if counted {
-                    scratch.sums[slot]
+                    scratch.sums[rel]
                 } else {
-                    scratch.mins[slot] as f64
+                    scratch.mins[rel] as f64
                 };
                 let (low, high) = self.bounds(sum, &self.stats[slot], &qs);
                 candidates.push(Candidate {
@@ -477,31 +561,38 @@ impl Database {
         }
     }
 
-    /// Adds `term(query value, posting value)` to `sums` and 1 to `counts` for every slot
-    /// below `sums.len()` in the posting list of each query word, in increasing word id.
-    /// Returns whether any of those lists holds a negative value.
+    /// Adds `term(query value, posting value)` to `sums[slot − lo]` and 1 to
+    /// `counts[slot − lo]` for every slot in `lo..lo + sums.len()` (`lo` a multiple of
+    /// [`BLOCK`]) in the posting list of each query word, in increasing word id. Returns
+    /// whether any of those lists holds a negative value.
     #[inline(always)]
     fn accumulate(
         &self,
         bow: &BowVector,
         sums: &mut [f64],
         counts: &mut [u32],
+        lo: usize,
         term: impl Fn(f64, f64) -> f64,
     ) -> bool {
-        let n = sums.len();
+        let limit = lo + sums.len();
         let mut negative = false;
         self.for_each_list(bow, |q, list| {
             negative |= list.has_negative();
             if let Some(dense) = list.dense() {
                 // Absent slots hold 0, whose term is 0 under every scoring.
-                let m = dense.len().min(n);
-                for ((s, c), &d) in sums[..m].iter_mut().zip(&mut counts[..m]).zip(&dense[..m]) {
+                let m = dense.len().min(limit).max(lo) - lo;
+                for ((s, c), &d) in sums[..m]
+                    .iter_mut()
+                    .zip(&mut counts[..m])
+                    .zip(&dense[lo..lo + m])
+                {
                     *s += term(q, d as f64);
                     *c += (d != 0.0) as u32;
                 }
                 return;
             }
-            list.for_each_run(self.cut(n), |base, postings| {
+            list.for_each_run(lo, self.cut(limit), |base, postings| {
+                let base = base - lo;
                 let (sums, counts) = (&mut sums[base..], &mut counts[base..]);
                 for &p in postings {
                     sums[p.offset()] += term(q, p.value() as f64);
@@ -512,14 +603,30 @@ impl Database {
         negative
     }
 
-    /// L1's phase 1: adds min(q̃, d̃) in f32 to `mins` for every slot below `n` in the
-    /// posting list of each query word, q̃ being the query value rounded to f32 (at least
+    /// L1's phase 1: adds min(q̃, d̃) in f32 to `mins[slot − lo]` for every slot in
+    /// `lo..limit` (`lo` a multiple of [`BLOCK`]) in the posting list of each query word, q̃ being the query value rounded to f32 (at least
     /// f32's least subnormal, so that every term is positive). `mins` holds whole blocks of
     /// [`BLOCK`] slots. Summing in f32 needs no conversion per posting and keeps the sums of a
     /// 10,000-entry database within the L1 data cache; [`bounds`](Self::bounds) accounts for
     /// the rounding.
     #[inline(always)]
-    fn accumulate_l1(&self, bow: &BowVector, mins: &mut [f32], n: usize) {
+    fn accumulate_l1(&self, bow: &BowVector, mins: &mut [f32], lo: usize, limit: usize) {
+        self.for_each_list(bow, |q, list| {
+            self.add_l1_list(mins, lo, limit, l1_query_value(q), list)
+        });
+    }
+
+    /// Adds min(q̃, d̃) to `mins[slot − lo]` for every slot of `list` in `lo..limit` (see
+    /// [`accumulate_l1`](Self::accumulate_l1)).
+    #[inline(always)]
+    pub(super) fn add_l1_list(
+        &self,
+        mins: &mut [f32],
+        lo: usize,
+        limit: usize,
+        q: f32,
+        list: &PostingList,
+    ) {
         // min(q̃, d) for positive, non-NaN values: one `minss`, without `f32::min`'s NaN
         // handling.
         #[inline(always)]
@@ -530,37 +637,35 @@ impl Database {
                 d
             }
         }
-        self.for_each_list(bow, |q, list| {
-            let q = (q as f32).max(f32::from_bits(1));
-            if let Some(dense) = list.dense() {
-                // Absent slots hold 0: min(q̃, 0) = 0.
-                let m = dense.len().min(n);
-                for (s, &d) in mins[..m].iter_mut().zip(&dense[..m]) {
-                    *s += min(q, d);
-                }
-                return;
+        if let Some(dense) = list.dense() {
+            // Absent slots hold 0: min(q̃, 0) = 0.
+            let m = dense.len().min(limit).max(lo) - lo;
+            for (s, &d) in mins[..m].iter_mut().zip(&dense[lo..lo + m]) {
+                *s += min(q, d);
             }
-            list.for_each_run(self.cut(n), |base, postings| {
-                // `mins` holds whole blocks, so this always succeeds; as a fixed-size array
-                // the block is indexed by a 16-bit offset without a bounds check.
-                let Some(block) = mins
-                    .get_mut(base..base + BLOCK)
-                    .and_then(|b| <&mut [f32; BLOCK]>::try_from(b).ok())
-                else {
-                    debug_assert!(false, "mins holds whole blocks");
-                    return;
-                };
-                for &p in postings {
-                    block[p.offset()] += min(q, p.value());
-                }
-            });
+            return;
+        }
+        list.for_each_run(lo, self.cut(limit), |base, postings| {
+            let base = base - lo;
+            // `mins` holds whole blocks, so this always succeeds; as a fixed-size array
+            // the block is indexed by a 16-bit offset without a bounds check.
+            let Some(block) = mins
+                .get_mut(base..base + BLOCK)
+                .and_then(|b| <&mut [f32; BLOCK]>::try_from(b).ok())
+            else {
+                debug_assert!(false, "mins holds whole blocks");
+                return;
+            };
+            for &p in postings {
+                block[p.offset()] += min(q, p.value());
+            }
         });
     }
 
-    /// The slot limit to cut posting lists at when only the first `n` slots are summed.
+    /// The slot limit to cut posting lists at when only the slots below `limit` are summed.
     #[inline]
-    fn cut(&self, n: usize) -> Option<usize> {
-        (n < self.slot_ids.len()).then_some(n)
+    fn cut(&self, limit: usize) -> Option<usize> {
+        (limit < self.slot_ids.len()).then_some(limit)
     }
 
     /// Calls `f(query value, posting list)` for each query word that has a list, in

@@ -400,6 +400,9 @@ fn save_load_round_trip_reproduces_queries() {
         let path = dir.path().join(format!("{s:?}.tvdb"));
         db.save(&path, 0xfeed).unwrap();
         let back = Database::load(&path, Some(0xfeed)).unwrap();
+        // SAFETY: nothing else touches the temporary folder's files.
+        let mapped = unsafe { Database::load_mapped(&path, Some(0xfeed)) }.unwrap();
+        assert_eq!(mapped.to_bytes(0xfeed), db.to_bytes(0xfeed));
         assert_eq!(std::fs::read(&path).unwrap(), db.to_bytes(0xfeed));
         assert_eq!(back.to_bytes(0xfeed), db.to_bytes(0xfeed));
         assert_eq!(back.ids().collect::<Vec<_>>(), db.ids().collect::<Vec<_>>());
@@ -417,6 +420,17 @@ fn save_load_round_trip_reproduces_queries() {
         }
         let err = Database::load(&path, Some(0xbeef)).unwrap_err();
         assert!(err.to_string().contains("fingerprint"), "{err}");
+        // SAFETY: as above.
+        let err = unsafe { Database::load_mapped(&path, Some(0xbeef)) }.unwrap_err();
+        assert!(err.to_string().contains("fingerprint"), "{err}");
+        let bytes = std::fs::read(&path).unwrap();
+        for cut in [0, 20, bytes.len() - 1] {
+            let short = dir.path().join("short.tvdb");
+            std::fs::write(&short, &bytes[..cut]).unwrap();
+            // SAFETY: as above.
+            let err = unsafe { Database::load_mapped(&short, None) }.unwrap_err();
+            assert!(matches!(err, Error::Format { .. }), "{cut} bytes: {err:?}");
+        }
         assert_eq!(
             Database::fingerprint_of(&db.to_bytes(0xfeed)).unwrap(),
             0xfeed
@@ -615,4 +629,136 @@ fn dense_posting_lists_give_the_same_answers() {
             );
         }
     }
+}
+
+#[test]
+fn a_query_split_across_threads_equals_the_sequential_query_and_brute_force() {
+    // 140,000 entries: three blocks of 65,536 slots, so 2 and 3 threads split the query at
+    // block boundaries (the third block is partial); removals leave dead slots in every part
+    // and the common words turn dense.
+    let mut rng = StdRng::seed_from_u64(18);
+    for s in ScoringType::ALL {
+        let mut db = Database::new(s, WORDS, DirectIndex::None).unwrap();
+        for _ in 0..140_000 {
+            let n = rng.random_range(1..12);
+            let pairs = (0..n)
+                .map(|_| {
+                    let u: f64 = rng.random();
+                    ((u * u * WORDS as f64) as u32, rng.random_range(0.01..1.0))
+                })
+                .collect();
+            let mut v = BowVector::from_unsorted(pairs);
+            v.normalise(s.normalisation());
+            db.add(v, None).unwrap();
+        }
+        for id in (0..140_000).step_by(7) {
+            db.remove(id).unwrap();
+        }
+        let queries: Vec<_> = (0..4).map(|_| random_bow(&mut rng, s)).collect();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for q in &queries {
+                for (n, max_id) in [(5, None), (1, None), (20, Some(100_000)), (5, Some(60_000))] {
+                    let split = pool.install(|| db.query_parallel(q, n, max_id).unwrap());
+                    assert_same(s, &split, &db.query(q, n, max_id).unwrap());
+                    if threads == 2 && n == 5 {
+                        assert_same(s, &split, &brute_force(&db, q, n, max_id));
+                    }
+                }
+            }
+        }
+        assert!(db
+            .query_parallel(&BowVector::new(), 5, None)
+            .unwrap()
+            .is_empty());
+    }
+}
+
+#[test]
+fn memory_usage_counts_postings_and_shrink_to_fit_releases_spare_room() {
+    let mut rng = StdRng::seed_from_u64(19);
+    let mut db = random_db(&mut rng, ScoringType::L1, 2000);
+    let before = db.memory_usage();
+    // Every posting takes 4 bytes at least, every stored word 16.
+    assert!(before.inverted_index >= 4 * db.postings(), "{before:?}");
+    assert!(before.entries >= 16 * db.postings(), "{before:?}");
+    assert_eq!(before.direct_index, 0);
+    let q = random_bow(&mut rng, ScoringType::L1);
+    let answer = db.query(&q, 5, None).unwrap();
+    db.shrink_to_fit();
+    let after = db.memory_usage();
+    assert!(
+        after.inverted_index <= before.inverted_index,
+        "{after:?} vs {before:?}"
+    );
+    assert_eq!(db.query(&q, 5, None).unwrap(), answer);
+    assert_eq!(after.total(), after.inverted_index + after.entries);
+}
+
+#[test]
+fn early_terminated_l1_queries_equal_brute_force() {
+    // Keyframes of a drive over 3000 words of skewed popularity: each keeps half of the
+    // previous one's words and draws the rest, so the common words are in most entries
+    // and a revisit query has a few near-duplicates: the case early termination is for.
+    const VOCAB: u32 = 3000;
+    let mut rng = StdRng::seed_from_u64(20);
+    let draw = |rng: &mut StdRng| {
+        let u: f64 = rng.random();
+        (u * u * u * VOCAB as f64) as u32
+    };
+    let weigh = |words: &[u32]| {
+        let mut v = BowVector::from_unsorted(
+            words
+                .iter()
+                .map(|&w| (w, 1.0 + (w as f64 + 1.0).ln()))
+                .collect(),
+        );
+        v.normalise(ScoringType::L1.normalisation());
+        v
+    };
+    let mut db = Database::new(ScoringType::L1, VOCAB, DirectIndex::None).unwrap();
+    let mut tracks: Vec<Vec<u32>> = Vec::new();
+    let mut previous: Vec<u32> = Vec::new();
+    for _ in 0..20_000 {
+        let mut words: Vec<u32> = previous
+            .iter()
+            .copied()
+            .filter(|_| rng.random_bool(0.5))
+            .collect();
+        while words.len() < 120 {
+            words.push(draw(&mut rng));
+        }
+        db.add(weigh(&words), None).unwrap();
+        tracks.push(words.clone());
+        previous = words;
+    }
+    for id in (0..20_000).step_by(11) {
+        db.remove(id).unwrap();
+    }
+    let before = super::early_termination::TAKEN.with(|t| t.get());
+    for _ in 0..30 {
+        let of = &tracks[rng.random_range(0..tracks.len())];
+        let mut words: Vec<u32> = of
+            .iter()
+            .copied()
+            .filter(|_| rng.random_bool(0.5))
+            .collect();
+        while words.len() < 120 {
+            words.push(draw(&mut rng));
+        }
+        let q = weigh(&words);
+        for (n, max_id) in [(1, None), (5, None), (50, None), (5, Some(12_345))] {
+            let got = db.query(&q, n, max_id).unwrap();
+            assert_same(ScoringType::L1, &got, &brute_force(&db, &q, n, max_id));
+        }
+    }
+    let taken = super::early_termination::TAKEN.with(|t| t.get()) - before;
+    // (53 of the 120 here: the top-50 queries, whose θ is low, walk every list.)
+    assert!(
+        taken >= 30,
+        "early termination answered only {taken} of 120 queries"
+    );
 }

@@ -1,0 +1,230 @@
+//! Early termination of L1 top-N queries: the longest posting lists of a query are not
+//! walked when no entry can reach the top N through them.
+//!
+//! The idea is MaxScore's (Turtle & Flood, "Query evaluation: strategies and optimizations",
+//! *Information Processing & Management* 31(6), 1995): a word contributes at most q to an
+//! L1 score Σc min(q, d), so the words whose posting lists are longest (the commonest, of
+//! the lowest weights) can together add at most the sum of their query values to any
+//! entry. Once that sum is below a score some N entries are known to reach, an entry can
+//! enter the top N only with enough score from the other words, and only such entries need
+//! an exact score. Thermal keyframes share their common words with most of the database
+//! (postings touched per query grow as the database does: 3 % of all postings at 10⁵
+//! entries of real statistics), so skipping them is what keeps a query of a million-entry
+//! database in milliseconds.
+//!
+//! # The algorithm (every step exact)
+//!
+//! With q̃ the query values as phase 1 sums them (f32), lists sorted by increasing length
+//! and S_k the sum of q̃ over the lists from the k-th on:
+//! 1. **Probe.** The shortest lists, up to 1/8 of the postings the query touches, are summed
+//!    into the per-slot f32 accumulators (phase 1 of [`query`](super::query), in another
+//!    order). The `max(N, 8)` live entries of the largest sums are scored exactly
+//!    ([`ScoringType::score`]); θ, the N-th best of those scores, is a score N entries reach,
+//!    so the N-th best score of the database is at least θ.
+//! 2. **Walk.** Further lists are summed until S_k(1 + G) + C ≤ ¾θ (at most three quarters
+//!    of θ can come from the lists left; G and C as below). If every list is walked, or θ is not
+//!    defined (fewer than N entries share a word with the probe), the query goes on as
+//!    usual.
+//! 3. **Select.** An entry's computed exact score is at most t(1 + G) + S_k(1 + G) + C, with
+//!    t its phase-1 sum over the walked lists. Entries whose bound is below θ cannot be in
+//!    the top N (their score is below the scores of N entries); the others are scored
+//!    exactly and the best N returned, ties broken by entry id, as `query` does. If more than
+//!    [`MAX_EXACT`] entries remain, the rest of the lists is walked and the query goes on as
+//!    usual instead.
+//!
+//! The constants of the bound are those of phase 1's (see [`query`](super::query)): with n
+//! the query's words, u_v the stored values' relative error and γₙ f32 summation's,
+//! g = u_v + γₙ(1 + u_v) and G = g/(1 − g) bound the relative error of t, and covers S_k's
+//! rounding of the query values (2⁻²⁴ ≤ G); C = 4n·2⁻¹³² (values below bfloat16's normal
+//! range) + 4(n + n_e + 4)·2⁻⁵²·(‖q‖₁ + ‖d‖₁) (`ScoringType::score`'s own rounding), with n_e
+//! and ‖d‖₁ the largest over the database's entries.
+
+use super::inverted_index::PostingList;
+use super::query::{
+    l1_query_value, QueryResult, DENSE_QUERY_MAX_WORDS, F32_UNIT, F64_UNIT, VALUE_ABS, VALUE_UNIT,
+};
+use super::Database;
+use crate::bow::BowVector;
+use crate::scoring::ScoringType;
+
+/// Most entries scored exactly in step 3 before the query falls back to walking every list.
+pub(super) const MAX_EXACT: usize = 4096;
+
+/// What the lists left unwalked may add at most, as a fraction of θ (step 2). Higher skips
+/// more lists but leaves more entries to score exactly: on the real-statistics workload of
+/// `benches/scale.rs` (10⁵ entries), ½ walks 57 % of the postings a query touches and scores
+/// ~6 entries exactly, ¾ walks 47 % and scores ~10, 0.9 leaves over [`MAX_EXACT`].
+const REST_FRACTION: f64 = 0.75;
+
+#[cfg(test)]
+thread_local! {
+    /// Queries this thread answered by early termination (for the tests: that it ran).
+    pub(super) static TAKEN: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Least number of entries scored exactly to set θ.
+const PROBE_MIN: usize = 8;
+
+impl Database {
+    /// The top `max_results` (> 0) entries of the slots `lo..limit` under L1, or `None`
+    /// when early termination does not apply; every list has then been summed into
+    /// `mins[..limit − lo]` (zeroed by the caller), and phase 1 is complete. `table` is the
+    /// query's dense table buffer (all zeros, and left so).
+    pub(super) fn query_l1_early(
+        &self,
+        mins: &mut [f32],
+        table: &mut Vec<f64>,
+        bow: &BowVector,
+        max_results: usize,
+        lo: usize,
+        limit: usize,
+    ) -> Option<Vec<QueryResult>> {
+        debug_assert!(self.scoring == ScoringType::L1 && max_results > 0);
+        let n = limit - lo;
+        let mut lists: Vec<(f32, &PostingList)> = bow
+            .entries()
+            .iter()
+            .filter_map(|&(w, q)| self.index.get(w).map(|l| (l1_query_value(q), l)))
+            .collect();
+        lists.sort_by_key(|&(_, l)| l.len());
+        let mut walked = 0;
+        let mut walk = |mins: &mut [f32], k: usize| {
+            if let Some(&(_, ahead)) = lists.get(k + 4) {
+                ahead.prefetch();
+            }
+            let (q, list) = lists[k];
+            self.add_l1_list(mins, lo, limit, q, list);
+        };
+        let finish = |mins: &mut [f32], from: usize, walk: &mut dyn FnMut(&mut [f32], usize)| {
+            for k in from..lists.len() {
+                walk(mins, k);
+            }
+            None
+        };
+
+        // The bound's constants (see the module docs).
+        let nq = bow.len() as f64;
+        if nq * F32_UNIT >= 0.25 || self.word_count as usize > DENSE_QUERY_MAX_WORDS {
+            return finish(mins, 0, &mut walk);
+        }
+        let gamma = nq * F32_UNIT / (1.0 - nq * F32_UNIT);
+        let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
+        let grow = 1.0 + g / (1.0 - g);
+        let q_norm1: f64 = bow.entries().iter().map(|&(_, q)| q.abs()).sum();
+        let c = 4.0 * nq * VALUE_ABS
+            + 4.0
+                * (nq + self.largest.words as f64 + 4.0)
+                * F64_UNIT
+                * (q_norm1 + self.largest.norm1);
+        // S_k for every k.
+        let mut rest = vec![0.0f64; lists.len() + 1];
+        for k in (0..lists.len()).rev() {
+            rest[k] = rest[k + 1] + lists[k].0 as f64;
+        }
+        let touched: usize = lists.iter().map(|(_, l)| l.len()).sum();
+
+        // 1. Probe.
+        let mut k = 0;
+        while k < lists.len() && walked + lists[k].1.len() <= touched / 8 {
+            walked += lists[k].1.len();
+            walk(mins, k);
+            k += 1;
+        }
+        if k == lists.len() {
+            return None;
+        }
+        let probe = self.best_sums(&mins[..n], lo, max_results.max(PROBE_MIN));
+        if probe.len() < max_results {
+            return finish(mins, k, &mut walk);
+        }
+        if table.len() < self.word_count as usize {
+            table.resize(self.word_count as usize, 0.0);
+        }
+        for &(w, q) in bow.entries() {
+            table[w as usize] = q;
+        }
+        let score = |slot: usize| {
+            let entry = self.entries[slot].as_ref().expect("live slot");
+            ScoringType::L1.score_and_common_words_dense(bow, table, &entry.bow)
+        };
+        let mut probed: Vec<f64> = probe.iter().map(|&slot| score(slot).0).collect();
+        probed.sort_unstable_by(|a, b| b.total_cmp(a));
+        let theta = probed[max_results - 1];
+
+        // 2. Walk until the lists left can add at most 3θ/4.
+        while k < lists.len() && rest[k] * grow + c > theta * REST_FRACTION {
+            walk(mins, k);
+            k += 1;
+        }
+        let result = if k == lists.len() {
+            None
+        } else {
+            // 3. Select: bound ≥ θ ⇔ t ≥ (θ − S_k·grow − c)/grow.
+            let t = (theta - rest[k] * grow - c) / grow;
+            let mut exact = Vec::new();
+            for (rel, &m) in mins[..n].iter().enumerate() {
+                if m as f64 >= t && self.entries[lo + rel].is_some() {
+                    exact.push(lo + rel);
+                    if exact.len() > MAX_EXACT {
+                        break;
+                    }
+                }
+            }
+            if exact.len() > MAX_EXACT {
+                None
+            } else {
+                let mut scored: Vec<(f64, u32, usize)> = exact
+                    .into_iter()
+                    .map(|slot| {
+                        let (s, common) = score(slot);
+                        (s, common, slot)
+                    })
+                    .collect();
+                scored.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
+                scored.truncate(max_results);
+                Some(
+                    scored
+                        .into_iter()
+                        .map(|(score, common_words, slot)| QueryResult {
+                            entry: self.slot_ids[slot],
+                            score,
+                            common_words,
+                        })
+                        .collect(),
+                )
+            }
+        };
+        for &(w, _) in bow.entries() {
+            table[w as usize] = 0.0;
+        }
+        match result {
+            Some(r) => {
+                #[cfg(test)]
+                TAKEN.with(|t| t.set(t.get() + 1));
+                Some(r)
+            }
+            None => finish(mins, k, &mut walk),
+        }
+    }
+
+    /// The slots of the `m` largest non-zero sums among the live slots of `mins` (slot =
+    /// `lo` + index), in no particular order.
+    fn best_sums(&self, mins: &[f32], lo: usize, m: usize) -> Vec<usize> {
+        // (sum, slot), the smallest first once full.
+        let mut best: Vec<(f32, usize)> = Vec::with_capacity(m + 1);
+        let mut floor = 0.0f32;
+        for (rel, &v) in mins.iter().enumerate() {
+            if v > floor && self.entries[lo + rel].is_some() {
+                let at = best.partition_point(|&(b, _)| b < v);
+                best.insert(at, (v, lo + rel));
+                if best.len() > m {
+                    best.remove(0);
+                }
+                if best.len() == m {
+                    floor = best[0].0;
+                }
+            }
+        }
+        best.into_iter().map(|(_, slot)| slot).collect()
+    }
+}
