@@ -30,9 +30,9 @@
 //!   kornia-slam's pose-graph optimisation (`optimize_pose_graph`, which takes
 //!   `VerifiedLoopEdge`s with a metric `candidate_to_query` pose) after the caller computes
 //!   that pose itself (e.g. PnP of the inlier matches against the old keyframe's landmarks).
-//! - kornia-slam does not re-export `kornia-3d`, `kornia-image` or `kornia-imgproc`, whose
-//!   types (`Pose3d`, `ImageSize`, `OrbFeatures`) are in its public structs: a user depends on
-//!   them at the same versions (0.2.0).
+//! - kornia-slam re-exports `OrbFeatures` but not `kornia-3d` or `kornia-image`, whose types
+//!   (`Pose3d`, `PinholeCamera`, `ImageSize`) are in its public structs, nor the ORB detector:
+//!   a user depends on them at the same versions (0.2.0).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
