@@ -8,7 +8,9 @@
 //!
 //! For each size it first prints, measured once (one-shot: a 10⁶ build takes a minute, and
 //! criterion's ten samples of it would not fit in memory):
-//! - `build`: the `Database::add` calls of every entry (wall and thread CPU time);
+//! - `build`: `Database::add_batch` of every entry (wall and thread CPU time; entries added
+//!   one by one with `add` take longer and, at 10⁶, more memory than the machine has: the
+//!   lists' doubling leaves spare capacity and freed buffers behind);
 //! - memory (`Database::memory_usage`) right after the build and after a save and reload
 //!   (whose lists are allocated to their exact sizes), per entry: the inverted index, and the
 //!   entries' f64 vectors apart (the forward store the exact re-scoring reads);
@@ -77,9 +79,8 @@ fn build(w: &ScaleWorkload, n: usize) -> Sized {
 
     let (wall, cpu) = (Instant::now(), now_ns());
     let mut db = Database::new(SCORING, w.word_count, DirectIndex::None).unwrap();
-    for e in entries {
-        db.add(e, None).unwrap();
-    }
+    db.add_batch(entries.into_iter().map(|e| (e, None)).collect())
+        .unwrap();
     let (wall, cpu) = (wall.elapsed().as_secs_f64(), (now_ns() - cpu) as f64 * 1e-9);
     let built = db.memory_usage();
     eprintln!(

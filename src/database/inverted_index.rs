@@ -180,15 +180,19 @@ impl PostingList {
     }
 
     fn push_sparse(&mut self, slot: Slot, value: f32) {
+        // The last slot from the last run's block and the last offset: O(1), where walking
+        // `slots()` would make building a database quadratic under debug assertions.
+        debug_assert!(self
+            .postings
+            .last()
+            .is_none_or(|p| ((self.last_block() << 16) | p.offset() as u32) < slot));
         self.negative |= value < 0.0;
         let block = slot >> 16;
         if self.postings.is_empty() {
             self.first_block = block;
         } else if block != self.last_block() {
-            debug_assert!(block > self.last_block());
             self.more.push((block, self.postings.len() as u32));
         }
-        debug_assert!(self.slots().last().is_none_or(|s| s < slot));
         self.postings.push(Posting::new(slot as u16, value));
     }
 
@@ -334,11 +338,14 @@ impl InvertedIndex {
         }) as usize
     }
 
-    /// Reserves room for exactly `additional` more sparse postings of `word` (a list that
-    /// turns dense drops that buffer).
+    /// Reserves room for exactly `additional` more postings of `word` when its list is sparse
+    /// (a list that turns dense drops that buffer; a dense one grows by slot, not posting).
     pub fn reserve(&mut self, word: WordId, additional: usize) {
         let i = self.list_index(word);
-        self.lists[i].postings.reserve_exact(additional);
+        let list = &mut self.lists[i];
+        if list.dense.is_empty() {
+            list.postings.reserve_exact(additional);
+        }
     }
 
     /// Appends the postings of one entry: `(word, value)` for each of its words, all at

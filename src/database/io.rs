@@ -44,7 +44,6 @@ use std::hash::Hasher;
 use std::io::Write;
 use std::path::Path;
 
-use super::inverted_index::InvertedIndex;
 use super::manifest::{Manifest, ManifestJson, MANIFEST_VERSION};
 use super::{Database, DirectIndex, Entry, EntryId, MAX_VALUE};
 use crate::bow::{BowVector, FeatureVector};
@@ -305,30 +304,9 @@ impl Database {
                 format!("{} bytes after the manifest", r.bytes.len() - r.pos),
             ));
         }
-        db.build(records);
+        db.append(records);
         db.manifest = manifest;
         Ok(db)
-    }
-
-    /// Fills an empty database with validated entries in increasing id, allocating every
-    /// posting list to its exact size first.
-    fn build(&mut self, records: Vec<(EntryId, Entry)>) {
-        let mut counts: rustc_hash::FxHashMap<u32, usize> = Default::default();
-        for (_, e) in &records {
-            for &(word, _) in e.bow.entries() {
-                *counts.entry(word).or_default() += 1;
-            }
-        }
-        let mut index = InvertedIndex::default();
-        for (word, n) in counts {
-            index.reserve(word, n);
-        }
-        self.index = index;
-        self.slot_ids.reserve_exact(records.len());
-        self.entries.reserve_exact(records.len());
-        for (id, entry) in records {
-            self.push_entry(id, entry);
-        }
     }
 }
 

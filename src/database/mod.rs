@@ -235,6 +235,81 @@ impl Database {
         Ok(id)
     }
 
+    /// Adds many entries at once, with consecutive ids from [`next_id`](Self::next_id);
+    /// returns their range. Each entry is checked as [`add`](Self::add) checks it, all of
+    /// them before any is added: on an error (which names the entry's position in
+    /// `entries`) the database is unchanged.
+    ///
+    /// The same database as `add` in a loop, built faster and in less memory: every posting
+    /// list grows once, to its exact size, where appends grow each list by doubling and leave
+    /// both spare capacity and freed buffers behind (at 10⁶ entries of ~940 words, 1.9 KiB
+    /// per entry of spare capacity, and the allocator's fragmentation on top). O(words of the
+    /// entries + features).
+    pub fn add_batch(
+        &mut self,
+        entries: Vec<(BowVector, Option<FeatureVector>)>,
+    ) -> Result<std::ops::Range<EntryId>> {
+        for (k, (bow, features)) in entries.iter().enumerate() {
+            let at = |e: Error| match e {
+                Error::InvalidParameter { name, reason } => Error::InvalidParameter {
+                    name,
+                    reason: format!("entry {k} of the batch: {reason}"),
+                },
+                other => other,
+            };
+            self.check_bow(bow, "bow").map_err(at)?;
+            if let Some(f) = features {
+                if !self.direct_index.is_enabled() {
+                    return Err(at(Error::param(
+                        "features",
+                        "this database has no direct index (DirectIndex::None)",
+                    )));
+                }
+                f.check()
+                    .map_err(|reason| at(Error::param("features", reason)))?;
+            }
+        }
+        let first = self.next_id;
+        let room = (EntryId::MAX - first) as usize;
+        if entries.len() > room {
+            return Err(Error::param(
+                "entries",
+                format!(
+                    "{} entries do not fit in the {room} entry ids left",
+                    entries.len()
+                ),
+            ));
+        }
+        let records = entries
+            .into_iter()
+            .enumerate()
+            .map(|(k, (bow, features))| (first + k as EntryId, Entry { bow, features }))
+            .collect::<Vec<_>>();
+        self.next_id = first + records.len() as EntryId;
+        self.append(records);
+        Ok(first..self.next_id)
+    }
+
+    /// Appends validated entries with increasing ids above every id present, growing every
+    /// posting list they reach once, to its exact size.
+    fn append(&mut self, records: Vec<(EntryId, Entry)>) {
+        let mut counts: rustc_hash::FxHashMap<u32, usize> = Default::default();
+        for (_, e) in &records {
+            for &(word, _) in e.bow.entries() {
+                *counts.entry(word).or_default() += 1;
+            }
+        }
+        for (word, n) in counts {
+            self.index.reserve(word, n);
+        }
+        self.slot_ids.reserve_exact(records.len());
+        self.stats.reserve_exact(records.len());
+        self.entries.reserve_exact(records.len());
+        for (id, entry) in records {
+            self.push_entry(id, entry);
+        }
+    }
+
     /// Appends an already validated entry with an id greater than every id present.
     fn push_entry(&mut self, id: EntryId, entry: Entry) {
         let slot = self.entries.len() as Slot;

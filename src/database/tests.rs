@@ -762,3 +762,40 @@ fn early_terminated_l1_queries_equal_brute_force() {
         "early termination answered only {taken} of 120 queries"
     );
 }
+
+#[test]
+fn add_batch_builds_the_database_add_builds_and_refuses_a_bad_batch_whole() {
+    let mut rng = StdRng::seed_from_u64(21);
+    for s in ScoringType::ALL {
+        let mut one = Database::new(s, WORDS, DirectIndex::Levels(2)).unwrap();
+        let mut batch = one.clone();
+        let first: Vec<_> = (0..900).map(|_| random_bow(&mut rng, s)).collect();
+        let second: Vec<_> = (0..700).map(|_| random_bow(&mut rng, s)).collect();
+        for b in first.iter().chain(&second) {
+            one.add(b.clone(), Some(FeatureVector::from_pairs(vec![(3, 1)])))
+                .unwrap();
+        }
+        let with_fv = |v: &[BowVector]| {
+            v.iter()
+                .map(|b| (b.clone(), Some(FeatureVector::from_pairs(vec![(3, 1)]))))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(batch.add_batch(with_fv(&first)).unwrap(), 0..900);
+        // A second batch onto a database with lists, some of them dense.
+        assert_eq!(batch.add_batch(with_fv(&second)).unwrap(), 900..1600);
+        assert_eq!(batch.to_bytes(1), one.to_bytes(1));
+        let q = random_bow(&mut rng, s);
+        assert_eq!(
+            batch.query(&q, 0, None).unwrap(),
+            one.query(&q, 0, None).unwrap()
+        );
+        // A bad entry anywhere refuses the whole batch and names its position.
+        let before = batch.to_bytes(1);
+        let mut bad = with_fv(&first[..10]);
+        bad[7].0 = BowVector::from_unsorted(vec![(WORDS + 3, 1.0)]);
+        let err = batch.add_batch(bad).unwrap_err().to_string();
+        assert!(err.contains("entry 7 of the batch"), "{err}");
+        assert_eq!(batch.to_bytes(1), before);
+        assert_eq!(batch.next_id(), 1600);
+    }
+}
