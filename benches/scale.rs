@@ -8,9 +8,9 @@
 //!
 //! For each size it first prints, measured once (one-shot: a 10⁶ build takes a minute, and
 //! criterion's ten samples of it would not fit in memory):
-//! - `build`: `Database::add_batch` of every entry (wall and thread CPU time; entries added
-//!   one by one with `add` take longer and, at 10⁶, more memory than the machine has: the
-//!   lists' doubling leaves spare capacity and freed buffers behind);
+//! - `build`: `Database::add_batch` of the entries, in chunks of 10⁵ (wall and thread CPU
+//!   time; added one by one with `add`, the 10⁶ entries need more memory than the machine
+//!   has: the lists' doubling leaves spare capacity and freed buffers behind);
 //! - memory (`Database::memory_usage`) right after the build and after a save and reload
 //!   (whose lists are allocated to their exact sizes), per entry: the inverted index, and the
 //!   entries' f64 vectors apart (the forward store the exact re-scoring reads);
@@ -42,6 +42,8 @@ const TOP: usize = 5;
 const SCORING: ScoringType = ScoringType::L1;
 /// Largest file `Database::load` (which reads it whole) is measured on.
 const READ_LOAD_MAX_BYTES: usize = 4_000_000_000;
+/// Entries generated and added at a time.
+const CHUNK: usize = 100_000;
 
 struct Sized {
     n: usize,
@@ -61,43 +63,79 @@ fn sizes() -> Vec<usize> {
         .collect()
 }
 
+/// The process's resident memory (VmRSS), in GB, where /proc tells it.
+fn rss_gb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb * 1024.0 / 1e9)
+}
+
 fn kib(bytes: usize, n: usize) -> String {
     format!("{:.2} KiB", bytes as f64 / n as f64 / 1024.0)
 }
 
 /// Builds, measures, saves and reloads the database of `n` entries.
 fn build(w: &ScaleWorkload, n: usize) -> Sized {
-    let t = Instant::now();
-    let entries = w.entries(n, SCORING);
-    let words: usize = entries.iter().map(BowVector::len).sum();
+    // Generated and added in chunks, so that the generated vectors never sit beside the
+    // whole database; only the `add_batch` calls are timed.
+    let queries = w.queries(n, QUERIES, SCORING, 0x9e37_79b9);
+    let mut db = Database::new(SCORING, w.word_count, DirectIndex::None).unwrap();
+    let (mut generate, mut wall, mut cpu, mut words) = (0.0, 0.0, 0.0, 0);
+    for start in (0..n).step_by(CHUNK) {
+        let t = Instant::now();
+        let entries = w.entries_range(start..n.min(start + CHUNK), n, SCORING);
+        generate += t.elapsed().as_secs_f64();
+        words += entries.iter().map(BowVector::len).sum::<usize>();
+        let (t, c) = (Instant::now(), now_ns());
+        db.add_batch(entries.into_iter().map(|e| (e, None)).collect())
+            .unwrap();
+        wall += t.elapsed().as_secs_f64();
+        cpu += (now_ns() - c) as f64 * 1e-9;
+    }
     eprintln!(
-        "scale {n}: generated {n} entries in {:.1} s, {:.0} distinct words per entry",
-        t.elapsed().as_secs_f64(),
+        "scale {n}: generated {n} entries in {generate:.1} s, {:.0} distinct words per entry",
         words as f64 / n as f64
     );
-    let queries = w.queries(n, QUERIES, SCORING, 0x9e37_79b9);
-
-    let (wall, cpu) = (Instant::now(), now_ns());
-    let mut db = Database::new(SCORING, w.word_count, DirectIndex::None).unwrap();
-    db.add_batch(entries.into_iter().map(|e| (e, None)).collect())
-        .unwrap();
-    let (wall, cpu) = (wall.elapsed().as_secs_f64(), (now_ns() - cpu) as f64 * 1e-9);
     let built = db.memory_usage();
     eprintln!(
         "scale {n}: build {wall:.2} s wall, {cpu:.2} s thread CPU ({:.2} µs per entry); memory \
-         after the build: inverted index {} per entry, entry vectors {} per entry",
+         after the build: inverted index {} per entry, entry vectors {} per entry (process \
+         resident: {:.1} GB)",
         cpu * 1e6 / n as f64,
         kib(built.inverted_index, n),
         kib(built.entries, n),
+        rss_gb(),
     );
     print_statistics(n, &db, &queries, w);
+    eprintln!(
+        "scale {n}: resident after the statistics: {:.1} GB",
+        rss_gb()
+    );
 
     let path = common::cache_dir().join(format!("scale-{n}.tvdb"));
     let t = Instant::now();
     db.save(&path, 0).unwrap();
     let save = t.elapsed().as_secs_f64();
+    eprintln!("scale {n}: resident after the save: {:.1} GB", rss_gb());
     let size = std::fs::metadata(&path).unwrap().len() as usize;
     drop(db);
+    // The entry vectors were allocated on rayon's threads (the generation), in glibc's
+    // per-thread arenas, which keep freed memory for their own threads: hand it back to the
+    // system, or the reload on this thread would need the 10⁶ database's memory twice.
+    #[cfg(target_env = "gnu")]
+    // SAFETY: malloc_trim only releases free memory; no allocation is in use by it.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+    eprintln!(
+        "scale {n}: resident after dropping the database: {:.1} GB",
+        rss_gb()
+    );
     // `load` holds the file and the database together: skipped where both would not fit.
     let read = if size < READ_LOAD_MAX_BYTES {
         let t = Instant::now();
@@ -119,12 +157,14 @@ fn build(w: &ScaleWorkload, n: usize) -> Sized {
     eprintln!(
         "scale {n}: file {:.1} MB ({} per entry), saved in {save:.2} s; load (read): {read}; \
          load (memory-mapped, parsed and rebuilt): {mapped:.2} s; memory after the load: \
-         inverted index {} per entry, entry vectors {} per entry ({:.1} MB in all)",
+         inverted index {} per entry, entry vectors {} per entry ({:.1} MB in all; process \
+         resident: {:.1} GB)",
         size as f64 / 1e6,
         kib(size, n),
         kib(loaded.inverted_index, n),
         kib(loaded.entries, n),
         loaded.total() as f64 / 1e6,
+        rss_gb(),
     );
     std::fs::remove_file(&path).unwrap();
     Sized { n, db, queries }

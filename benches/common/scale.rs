@@ -211,12 +211,27 @@ impl ScaleWorkload {
 
     /// Entries `0..n` for `scoring`, generated in parallel (one task per track).
     pub fn entries(&self, n: usize, scoring: ScoringType) -> Vec<BowVector> {
-        (0..n.div_ceil(TRACK))
+        self.entries_range(0..n, n, scoring)
+    }
+
+    /// Entries `range` of the `n` for `scoring` (`range.start` a multiple of [`TRACK`]): the
+    /// same vectors as [`entries`](Self::entries)`(n, scoring)[range]`, so that a large
+    /// database is built in chunks.
+    pub fn entries_range(
+        &self,
+        range: std::ops::Range<usize>,
+        n: usize,
+        scoring: ScoringType,
+    ) -> Vec<BowVector> {
+        assert_eq!(range.start % TRACK, 0, "chunks start at a track");
+        (range.start / TRACK..range.end.div_ceil(TRACK))
             .into_par_iter()
             .flat_map_iter(|t| {
                 let len = TRACK.min(n - t * TRACK);
+                let keep = TRACK.min(range.end - t * TRACK);
                 self.track(t, len)
                     .into_iter()
+                    .take(keep)
                     .map(|d| self.weigh(&d, scoring))
                     .collect::<Vec<_>>()
             })

@@ -69,7 +69,11 @@ impl Database {
     /// The top `max_results` (> 0) entries of the slots `lo..limit` under L1, or `None`
     /// when early termination does not apply; every list has then been summed into
     /// `mins[..limit − lo]` (zeroed by the caller), and phase 1 is complete. `table` is the
-    /// query's dense table buffer (all zeros, and left so).
+    /// query's dense table buffer (all zeros, and left so). `hint` is a score N entries of
+    /// the database are known to reach (−∞ when none is known): θ is at least it, and the
+    /// slots' best entries below it are left out (see
+    /// [`query_parallel`](Database::query_parallel), whose ranges share the θ of the whole).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn query_l1_early(
         &self,
         mins: &mut [f32],
@@ -78,15 +82,11 @@ impl Database {
         max_results: usize,
         lo: usize,
         limit: usize,
+        hint: f64,
     ) -> Option<Vec<QueryResult>> {
         debug_assert!(self.scoring == ScoringType::L1 && max_results > 0);
         let n = limit - lo;
-        let mut lists: Vec<(f32, &PostingList)> = bow
-            .entries()
-            .iter()
-            .filter_map(|&(w, q)| self.index.get(w).map(|l| (l1_query_value(q), l)))
-            .collect();
-        lists.sort_by_key(|&(_, l)| l.len());
+        let lists = self.l1_lists(bow);
         let mut walked = 0;
         let mut walk = |mins: &mut [f32], k: usize| {
             if let Some(&(_, ahead)) = lists.get(k + 4) {
@@ -133,8 +133,9 @@ impl Database {
         if k == lists.len() {
             return None;
         }
-        let probe = self.best_sums(&mins[..n], lo, max_results.max(PROBE_MIN));
-        if probe.len() < max_results {
+        let own = self.probe_theta(&mins[..n], table, bow, lo, max_results);
+        let theta = own.unwrap_or(f64::NEG_INFINITY).max(hint);
+        if theta == f64::NEG_INFINITY {
             return finish(mins, k, &mut walk);
         }
         if table.len() < self.word_count as usize {
@@ -147,9 +148,6 @@ impl Database {
             let entry = self.entries[slot].as_ref().expect("live slot");
             ScoringType::L1.score_and_common_words_dense(bow, table, &entry.bow)
         };
-        let mut probed: Vec<f64> = probe.iter().map(|&slot| score(slot).0).collect();
-        probed.sort_unstable_by(|a, b| b.total_cmp(a));
-        let theta = probed[max_results - 1];
 
         // 2. Walk until the lists left can add at most 3θ/4.
         while k < lists.len() && rest[k] * grow + c > theta * REST_FRACTION {
@@ -205,6 +203,88 @@ impl Database {
             }
             None => finish(mins, k, &mut walk),
         }
+    }
+
+    /// The query's words that have a posting list, with their phase-1 values, shortest list
+    /// first.
+    fn l1_lists(&self, bow: &BowVector) -> Vec<(f32, &PostingList)> {
+        let mut lists: Vec<(f32, &PostingList)> = bow
+            .entries()
+            .iter()
+            .filter_map(|&(w, q)| self.index.get(w).map(|l| (l1_query_value(q), l)))
+            .collect();
+        lists.sort_by_key(|&(_, l)| l.len());
+        lists
+    }
+
+    /// θ of step 1 from the probe's sums `mins` (slot = `lo` + index): the N-th best exact
+    /// score of the `max(N, 8)` live entries of the largest sums, or `None` when fewer than
+    /// N entries have a non-zero sum. `table` as in [`query_l1_early`](Self::query_l1_early).
+    fn probe_theta(
+        &self,
+        mins: &[f32],
+        table: &mut Vec<f64>,
+        bow: &BowVector,
+        lo: usize,
+        max_results: usize,
+    ) -> Option<f64> {
+        let probe = self.best_sums(mins, lo, max_results.max(PROBE_MIN));
+        if probe.len() < max_results {
+            return None;
+        }
+        if table.len() < self.word_count as usize {
+            table.resize(self.word_count as usize, 0.0);
+        }
+        for &(w, q) in bow.entries() {
+            table[w as usize] = q;
+        }
+        let mut probed: Vec<f64> = probe
+            .iter()
+            .map(|&slot| {
+                let entry = self.entries[slot].as_ref().expect("live slot");
+                ScoringType::L1
+                    .score_and_common_words_dense(bow, table, &entry.bow)
+                    .0
+            })
+            .collect();
+        for &(w, _) in bow.entries() {
+            table[w as usize] = 0.0;
+        }
+        probed.sort_unstable_by(|a, b| b.total_cmp(a));
+        Some(probed[max_results - 1])
+    }
+
+    /// A score the top `max_results` (> 0) entries below slot `limit` reach under L1: step
+    /// 1's θ over all those slots (−∞ when undefined), for the ranges of
+    /// [`query_parallel`](Database::query_parallel). `mins` as in
+    /// [`query_l1_early`](Self::query_l1_early) (zeroed up to `limit`; left holding sums).
+    pub(super) fn l1_theta(
+        &self,
+        mins: &mut [f32],
+        table: &mut Vec<f64>,
+        bow: &BowVector,
+        max_results: usize,
+        limit: usize,
+    ) -> f64 {
+        let nq = bow.len() as f64;
+        if nq * F32_UNIT >= 0.25 || self.word_count as usize > DENSE_QUERY_MAX_WORDS {
+            return f64::NEG_INFINITY;
+        }
+        let lists = self.l1_lists(bow);
+        let touched: usize = lists.iter().map(|(_, l)| l.len()).sum();
+        let mut walked = 0;
+        for (k, &(q, list)) in lists.iter().enumerate() {
+            if walked + list.len() > touched / 8 {
+                break;
+            }
+            if let Some(&(_, ahead)) = lists.get(k + 4) {
+                ahead.prefetch();
+            }
+            walked += list.len();
+            self.add_l1_list(mins, 0, limit, q, list);
+        }
+        self.probe_theta(&mins[..limit], table, bow, 0, max_results)
+            .unwrap_or(f64::NEG_INFINITY)
     }
 
     /// The slots of the `m` largest non-zero sums among the live slots of `mins` (slot =

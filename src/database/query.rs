@@ -142,6 +142,15 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
+/// `f` on the calling thread's scratch buffers (fresh ones if they are in use: a query
+/// nested in another on the same thread, e.g. through a rayon join).
+fn with_scratch<T>(f: impl FnOnce(&mut Scratch) -> T) -> T {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => f(&mut scratch),
+        Err(_) => f(&mut Scratch::default()),
+    })
+}
+
 /// Magnitudes of the query vector used in the error bound.
 pub(super) struct QueryStats {
     stats: EntryStats,
@@ -227,7 +236,14 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
-        self.query_part(bow, max_results, max_id, min_score, 0..usize::MAX)
+        self.query_part(
+            bow,
+            max_results,
+            max_id,
+            min_score,
+            0..usize::MAX,
+            f64::NEG_INFINITY,
+        )
     }
 
     /// [`query_with`](Self::query_with) on the calling thread's scratch buffers.
@@ -238,15 +254,10 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
         part: std::ops::Range<usize>,
+        hint: f64,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
-        SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut scratch) => {
-                self.query_with(&mut scratch, bow, max_results, max_id, min_score, part)
-            }
-            Err(_) => {
-                let mut scratch = Scratch::default();
-                self.query_with(&mut scratch, bow, max_results, max_id, min_score, part)
-            }
+        with_scratch(|scratch| {
+            self.query_with(scratch, bow, max_results, max_id, min_score, part, hint)
         })
     }
 
@@ -287,11 +298,37 @@ impl Database {
         if parts <= 1 {
             return Ok(self.query_scratch(bow, max_results, max_id, None).0);
         }
+        // Under L1 every range stops at the θ of the whole (step 1 of early termination, on
+        // this thread): a range's own θ, from its own best entries, is lower where the
+        // query's true matches lie in another range, and would make it walk nearly every list.
+        let hint = if self.scoring == ScoringType::L1 && max_results > 0 {
+            let limit = match max_id {
+                Some(m) => self.slot_ids.partition_point(|&id| id < m),
+                None => self.slot_ids.len(),
+            };
+            with_scratch(|scratch| {
+                let padded = limit.div_ceil(BLOCK) * BLOCK;
+                if scratch.mins.len() < padded {
+                    scratch.mins.resize(padded, 0.0);
+                }
+                scratch.mins[..limit].fill(0.0);
+                self.l1_theta(
+                    &mut scratch.mins,
+                    &mut scratch.q_dense,
+                    bow,
+                    max_results,
+                    limit,
+                )
+            })
+        } else {
+            f64::NEG_INFINITY
+        };
         let mut merged: Vec<QueryResult> = (0..parts)
             .into_par_iter()
             .map(|k| {
                 let range = (blocks * k / parts * BLOCK)..(blocks * (k + 1) / parts * BLOCK);
-                self.query_part(bow, max_results, max_id, None, range).0
+                self.query_part(bow, max_results, max_id, None, range, hint)
+                    .0
             })
             .flatten()
             .collect();
@@ -320,6 +357,7 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
         part: std::ops::Range<usize>,
+        hint: f64,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
         debug_assert_eq!(part.start % BLOCK, 0);
         let limit = match max_id {
@@ -361,7 +399,8 @@ impl Database {
             ScoringType::L1 => {
                 if max_results > 0 && min_score.is_none() {
                     let table = &mut scratch.q_dense;
-                    if let Some(r) = self.query_l1_early(mins, table, bow, max_results, lo, limit) {
+                    let early = self.query_l1_early(mins, table, bow, max_results, lo, limit, hint);
+                    if let Some(r) = early {
                         return (r, None);
                     }
                 } else {
