@@ -178,7 +178,7 @@ impl ScaleWorkload {
 
     /// The drafts of track `t` (entries `t·TRACK …`), `len` of them.
     fn track(&self, t: usize, len: usize) -> Vec<Draft> {
-        let mut rng = StdRng::seed_from_u64(0x5ca1e_0000 ^ t as u64);
+        let mut rng = StdRng::seed_from_u64(0x0005_ca1e_0000 ^ t as u64);
         let mut stamp = vec![u32::MAX; self.word_count as usize];
         let mut out: Vec<Draft> = Vec::with_capacity(len);
         for e in 0..len {

@@ -12,6 +12,9 @@
 //! entries of real statistics), so skipping them is what keeps a query of a million-entry
 //! database in milliseconds.
 //!
+//! It answers L1 queries for a top N of at most [`EARLY_MAX_RESULTS`] (a place-recognition
+//! top 5, not a loop detector's top 50), with or without a threshold.
+//!
 //! # The algorithm (every step exact)
 //!
 //! With q̃ the query values as phase 1 sums them (f32), lists sorted by increasing length
@@ -22,15 +25,21 @@
 //!    ([`ScoringType::score`]); θ, the N-th best of those scores, is a score N entries reach,
 //!    so the N-th best score of the database is at least θ.
 //! 2. **Walk.** Further lists are summed until S_k(1 + G) + C ≤ ¾θ (at most three quarters
-//!    of θ can come from the lists left; G and C as below). If every list is walked, or θ is not
+//!    of θ can come from the lists left; G and C as below), then ½θ, then ¼θ, each time
+//!    step 3 leaves more entries to score than walking the rest would cost. If every list is walked, or θ is not
 //!    defined (fewer than N entries share a word with the probe), the query goes on as
 //!    usual.
 //! 3. **Select.** An entry's computed exact score is at most t(1 + G) + S_k(1 + G) + C, with
 //!    t its phase-1 sum over the walked lists. Entries whose bound is below θ cannot be in
 //!    the top N (their score is below the scores of N entries); the others are scored
-//!    exactly and the best N returned, ties broken by entry id, as `query` does. If more than
-//!    [`MAX_EXACT`] entries remain, the rest of the lists is walked and the query goes on as
-//!    usual instead.
+//!    exactly and the best N returned, ties broken by entry id, as `query` does. If more
+//!    entries remain than the postings left over 4096 (an exact score costs about as much
+//!    as 4096 postings), or than [`MAX_EXACT`], step 2 goes on to its next stop; after the last,
+//!    the rest of the lists is walked and the query goes on as usual.
+//!
+//! [`query_at_least`](Database::query_at_least) runs the same steps with θ raised to
+//! min(threshold, θ₁), θ₁ the best probed score: an entry below both is neither in the
+//! thresholded answer nor the best entry of all (whose score is at least θ₁).
 //!
 //! The constants of the bound are those of phase 1's (see [`query`](super::query)): with n
 //! the query's words, u_v the stored values' relative error and γₙ f32 summation's,
@@ -47,14 +56,31 @@ use super::Database;
 use crate::bow::BowVector;
 use crate::scoring::ScoringType;
 
-/// Most entries scored exactly in step 3 before the query falls back to walking every list.
+/// Largest top N answered by early termination. Its probe scores max(N, 8) entries exactly
+/// before it knows whether it pays: for a top 50 (the loop detector's) on 10⁴ real
+/// keyframes, where θ is low and every list ends up walked anyway, that made the query 14 %
+/// slower (0.99 ms against 0.87 ms, `benches/loop_closure.rs`), so larger N skip it.
+pub(super) const EARLY_MAX_RESULTS: usize = 16;
+
+/// Most entries scored exactly in step 3, whatever the postings left.
 pub(super) const MAX_EXACT: usize = 4096;
 
-/// What the lists left unwalked may add at most, as a fraction of θ (step 2). Higher skips
-/// more lists but leaves more entries to score exactly: on the real-statistics workload of
-/// `benches/scale.rs` (10⁵ entries), ½ walks 57 % of the postings a query touches and scores
-/// ~6 entries exactly, ¾ walks 47 % and scores ~10, 0.9 leaves over [`MAX_EXACT`].
-const REST_FRACTION: f64 = 0.75;
+/// The stops of steps 2 and 3: what the lists left unwalked may add at most, as fractions
+/// of θ. A higher fraction skips more lists but leaves more entries to score exactly: on the
+/// real-statistics workload of `benches/scale.rs` (10⁵ entries, top 5), ½ walks 57 % of the
+/// postings a query touches and scores ~6 entries exactly, ¾ walks 47 % and scores ~10,
+/// 0.9 leaves over 4096; where many entries resemble the query (the 100 observations of a
+/// place in `benches/query.rs`'s real workload), the first stops leave too many.
+const REST_FRACTIONS: [f64; 3] = [0.75, 0.5, 0.25];
+
+/// Scoring an entry exactly (its ~1000 words, read cold, each looked up in the query's dense
+/// table) costs about as much as adding this many postings: a stop's entries are scored only
+/// if there are fewer than the postings left to walk over this. Measured on `benches/query.rs`
+/// (10⁴ entries, top 5, thread CPU time): 512 made the real workload's query 2.1× slower than
+/// walking every list (1.23 ms against 0.60 ms: its ~100 near-duplicates per query all
+/// pass), 4096 gives 0.65 ms there and 0.38 ms on the Zipf workload (1.17 ms walking every
+/// list), 16384 0.68 and 0.44 ms.
+const EXACT_COST_POSTINGS: usize = 4096;
 
 #[cfg(test)]
 thread_local! {
@@ -73,6 +99,9 @@ impl Database {
     /// the database are known to reach (−∞ when none is known): θ is at least it, and the
     /// slots' best entries below it are left out (see
     /// [`query_parallel`](Database::query_parallel), whose ranges share the θ of the whole).
+    /// `floor` is the threshold of [`query_at_least`](Database::query_at_least) (−∞ for a
+    /// plain query): entries below it are only needed if one is the best of all, so θ is at
+    /// least min(floor, θ₁), θ₁ the best probed score (a score the best entry reaches).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn query_l1_early(
         &self,
@@ -83,6 +112,7 @@ impl Database {
         lo: usize,
         limit: usize,
         hint: f64,
+        floor: f64,
     ) -> Option<Vec<QueryResult>> {
         debug_assert!(self.scoring == ScoringType::L1 && max_results > 0);
         let n = limit - lo;
@@ -134,7 +164,11 @@ impl Database {
             return None;
         }
         let own = self.probe_theta(&mins[..n], table, bow, lo, max_results);
-        let theta = own.unwrap_or(f64::NEG_INFINITY).max(hint);
+        let theta = match own {
+            Some((nth, best)) => nth.max(floor.min(best)),
+            None => f64::NEG_INFINITY,
+        }
+        .max(hint);
         if theta == f64::NEG_INFINITY {
             return finish(mins, k, &mut walk);
         }
@@ -149,49 +183,59 @@ impl Database {
             ScoringType::L1.score_and_common_words_dense(bow, table, &entry.bow)
         };
 
-        // 2. Walk until the lists left can add at most 3θ/4.
-        while k < lists.len() && rest[k] * grow + c > theta * REST_FRACTION {
-            walk(mins, k);
-            k += 1;
+        // Postings of the lists from the k-th on.
+        let mut left = vec![0usize; lists.len() + 1];
+        for k in (0..lists.len()).rev() {
+            left[k] = left[k + 1] + lists[k].1.len();
         }
-        let result = if k == lists.len() {
-            None
-        } else {
-            // 3. Select: bound ≥ θ ⇔ t ≥ (θ − S_k·grow − c)/grow.
+        // 2 and 3 at each stop: walk until the lists left can add at most that fraction of
+        // θ, then count the entries whose bound reaches θ (bound ≥ θ ⇔
+        // t ≥ (θ − S_k·grow − c)/grow); score them exactly if that costs less than walking
+        // the rest, else go on to the next stop.
+        let mut result = None;
+        for &fraction in &REST_FRACTIONS {
+            while k < lists.len() && rest[k] * grow + c > theta * fraction {
+                walk(mins, k);
+                k += 1;
+            }
+            if k == lists.len() {
+                break;
+            }
+            let allowed = (left[k] / EXACT_COST_POSTINGS).min(MAX_EXACT);
             let t = (theta - rest[k] * grow - c) / grow;
             let mut exact = Vec::new();
             for (rel, &m) in mins[..n].iter().enumerate() {
                 if m as f64 >= t && self.entries[lo + rel].is_some() {
                     exact.push(lo + rel);
-                    if exact.len() > MAX_EXACT {
+                    if exact.len() > allowed {
                         break;
                     }
                 }
             }
-            if exact.len() > MAX_EXACT {
-                None
-            } else {
-                let mut scored: Vec<(f64, u32, usize)> = exact
-                    .into_iter()
-                    .map(|slot| {
-                        let (s, common) = score(slot);
-                        (s, common, slot)
-                    })
-                    .collect();
-                scored.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
-                scored.truncate(max_results);
-                Some(
-                    scored
-                        .into_iter()
-                        .map(|(score, common_words, slot)| QueryResult {
-                            entry: self.slot_ids[slot],
-                            score,
-                            common_words,
-                        })
-                        .collect(),
-                )
+            if exact.len() > allowed {
+                continue;
             }
-        };
+            let mut scored: Vec<(f64, u32, usize)> = exact
+                .into_iter()
+                .map(|slot| {
+                    let (s, common) = score(slot);
+                    (s, common, slot)
+                })
+                .collect();
+            scored.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)));
+            scored.truncate(max_results);
+            result = Some(
+                scored
+                    .into_iter()
+                    .map(|(score, common_words, slot)| QueryResult {
+                        entry: self.slot_ids[slot],
+                        score,
+                        common_words,
+                    })
+                    .collect(),
+            );
+            break;
+        }
         for &(w, _) in bow.entries() {
             table[w as usize] = 0.0;
         }
@@ -218,8 +262,9 @@ impl Database {
     }
 
     /// θ of step 1 from the probe's sums `mins` (slot = `lo` + index): the N-th best exact
-    /// score of the `max(N, 8)` live entries of the largest sums, or `None` when fewer than
-    /// N entries have a non-zero sum. `table` as in [`query_l1_early`](Self::query_l1_early).
+    /// score of the `max(N, 8)` live entries of the largest sums, and the best of them, or
+    /// `None` when fewer than N entries have a non-zero sum. `table` as in
+    /// [`query_l1_early`](Self::query_l1_early).
     fn probe_theta(
         &self,
         mins: &[f32],
@@ -227,7 +272,7 @@ impl Database {
         bow: &BowVector,
         lo: usize,
         max_results: usize,
-    ) -> Option<f64> {
+    ) -> Option<(f64, f64)> {
         let probe = self.best_sums(mins, lo, max_results.max(PROBE_MIN));
         if probe.len() < max_results {
             return None;
@@ -251,7 +296,7 @@ impl Database {
             table[w as usize] = 0.0;
         }
         probed.sort_unstable_by(|a, b| b.total_cmp(a));
-        Some(probed[max_results - 1])
+        Some((probed[max_results - 1], probed[0]))
     }
 
     /// A score the top `max_results` (> 0) entries below slot `limit` reach under L1: step
@@ -284,7 +329,7 @@ impl Database {
             self.add_l1_list(mins, 0, limit, q, list);
         }
         self.probe_theta(&mins[..limit], table, bow, 0, max_results)
-            .unwrap_or(f64::NEG_INFINITY)
+            .map_or(f64::NEG_INFINITY, |(nth, _)| nth)
     }
 
     /// The slots of the `m` largest non-zero sums among the live slots of `mins` (slot =

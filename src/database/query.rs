@@ -49,6 +49,7 @@ use std::cell::RefCell;
 
 use rayon::prelude::*;
 
+use super::early_termination::EARLY_MAX_RESULTS;
 use super::inverted_index::{PostingList, BLOCK};
 use super::{Database, EntryId, EntryStats};
 use crate::bow::BowVector;
@@ -301,28 +302,29 @@ impl Database {
         // Under L1 every range stops at the θ of the whole (step 1 of early termination, on
         // this thread): a range's own θ, from its own best entries, is lower where the
         // query's true matches lie in another range, and would make it walk nearly every list.
-        let hint = if self.scoring == ScoringType::L1 && max_results > 0 {
-            let limit = match max_id {
-                Some(m) => self.slot_ids.partition_point(|&id| id < m),
-                None => self.slot_ids.len(),
+        let hint =
+            if self.scoring == ScoringType::L1 && (1..=EARLY_MAX_RESULTS).contains(&max_results) {
+                let limit = match max_id {
+                    Some(m) => self.slot_ids.partition_point(|&id| id < m),
+                    None => self.slot_ids.len(),
+                };
+                with_scratch(|scratch| {
+                    let padded = limit.div_ceil(BLOCK) * BLOCK;
+                    if scratch.mins.len() < padded {
+                        scratch.mins.resize(padded, 0.0);
+                    }
+                    scratch.mins[..limit].fill(0.0);
+                    self.l1_theta(
+                        &mut scratch.mins,
+                        &mut scratch.q_dense,
+                        bow,
+                        max_results,
+                        limit,
+                    )
+                })
+            } else {
+                f64::NEG_INFINITY
             };
-            with_scratch(|scratch| {
-                let padded = limit.div_ceil(BLOCK) * BLOCK;
-                if scratch.mins.len() < padded {
-                    scratch.mins.resize(padded, 0.0);
-                }
-                scratch.mins[..limit].fill(0.0);
-                self.l1_theta(
-                    &mut scratch.mins,
-                    &mut scratch.q_dense,
-                    bow,
-                    max_results,
-                    limit,
-                )
-            })
-        } else {
-            f64::NEG_INFINITY
-        };
         let mut merged: Vec<QueryResult> = (0..parts)
             .into_par_iter()
             .map(|k| {
@@ -349,6 +351,7 @@ impl Database {
     /// The query over the slots of `part` (its start a multiple of [`BLOCK`]): the top
     /// `max_results` (all when 0) and, with `min_score`, only those at least as good as it,
     /// plus the exact best entry of all (computed only with `min_score`).
+    #[allow(clippy::too_many_arguments)]
     fn query_with(
         &self,
         scratch: &mut Scratch,
@@ -397,11 +400,25 @@ impl Database {
         // Whether a list of the query's words holds a negative value (L1's never do).
         let negative = match self.scoring {
             ScoringType::L1 => {
-                if max_results > 0 && min_score.is_none() {
+                if (1..=EARLY_MAX_RESULTS).contains(&max_results) {
                     let table = &mut scratch.q_dense;
-                    let early = self.query_l1_early(mins, table, bow, max_results, lo, limit, hint);
-                    if let Some(r) = early {
-                        return (r, None);
+                    let floor = min_score.unwrap_or(f64::NEG_INFINITY);
+                    let early =
+                        self.query_l1_early(mins, table, bow, max_results, lo, limit, hint, floor);
+                    if let Some(results) = early {
+                        // Best first: the first is the best of all (θ ≤ its score), and the
+                        // threshold cuts a prefix.
+                        return match min_score {
+                            None => (results, None),
+                            Some(m) => {
+                                let best = results.first().copied();
+                                let kept = results
+                                    .into_iter()
+                                    .filter(|r| self.scoring.cmp_best_first(r.score, m).is_le())
+                                    .collect();
+                                (kept, best)
+                            }
+                        };
                     }
                 } else {
                     self.accumulate_l1(bow, mins, lo, limit);

@@ -751,12 +751,22 @@ fn early_terminated_l1_queries_equal_brute_force() {
         }
         let q = weigh(&words);
         for (n, max_id) in [(1, None), (5, None), (50, None), (5, Some(12_345))] {
+            let want = brute_force(&db, &q, n, max_id);
             let got = db.query(&q, n, max_id).unwrap();
-            assert_same(ScoringType::L1, &got, &brute_force(&db, &q, n, max_id));
+            assert_same(ScoringType::L1, &got, &want);
+            // With a threshold: the answer cut where it falls, and the best entry of all.
+            let best = brute_force(&db, &q, 1, max_id);
+            for m in [want[0].score * 0.5, want[want.len() - 1].score, 2.0] {
+                let t = db.query_at_least(&q, n, max_id, m).unwrap();
+                let cut: Vec<_> = want.iter().copied().filter(|r| r.score >= m).collect();
+                assert_same(ScoringType::L1, &t.results, &cut);
+                assert_same(ScoringType::L1, t.best.as_slice(), &best);
+            }
         }
     }
     let taken = super::early_termination::TAKEN.with(|t| t.get()) - before;
-    // (53 of the 120 here: the top-50 queries, whose θ is low, walk every list.)
+    // (The top-50 queries are above EARLY_MAX_RESULTS; of the others, those whose probe
+    // cannot set θ walk every list.)
     assert!(
         taken >= 30,
         "early termination answered only {taken} of 120 queries"
