@@ -368,8 +368,12 @@ impl Database {
             None => self.slot_ids.len(),
         }
         .min(part.end);
-        // Slots `lo..limit` are scored; the buffers are indexed by slot − lo.
-        let lo = part.start.min(limit);
+        // Slots `lo..limit` are scored; the buffers are indexed by slot − lo. A part wholly
+        // at or above `max_id` holds no candidate.
+        if part.start >= limit {
+            return (Vec::new(), None);
+        }
+        let lo = part.start;
         let n = limit - lo;
         let min_common = match self.scoring {
             ScoringType::ChiSquare | ScoringType::Bhattacharyya => MIN_COMMON_WORDS,
