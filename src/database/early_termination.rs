@@ -117,7 +117,6 @@ impl Database {
         debug_assert!(self.scoring == ScoringType::L1 && max_results > 0);
         let n = limit - lo;
         let lists = self.l1_lists(bow);
-        let mut walked = 0;
         let mut walk = |mins: &mut [f32], k: usize| {
             if let Some(&(_, ahead)) = lists.get(k + 4) {
                 ahead.prefetch();
@@ -132,11 +131,11 @@ impl Database {
             None
         };
 
-        // The bound's constants (see the module docs).
-        let nq = bow.len() as f64;
-        if nq * F32_UNIT >= 0.25 || self.word_count as usize > DENSE_QUERY_MAX_WORDS {
+        if !self.early_applies(bow) {
             return finish(mins, 0, &mut walk);
         }
+        // The bound's constants (see the module docs).
+        let nq = bow.len() as f64;
         let gamma = nq * F32_UNIT / (1.0 - nq * F32_UNIT);
         let g = VALUE_UNIT + gamma * (1.0 + VALUE_UNIT);
         let grow = 1.0 + g / (1.0 - g);
@@ -151,15 +150,9 @@ impl Database {
         for k in (0..lists.len()).rev() {
             rest[k] = rest[k + 1] + lists[k].0 as f64;
         }
-        let touched: usize = lists.iter().map(|(_, l)| l.len()).sum();
 
         // 1. Probe.
-        let mut k = 0;
-        while k < lists.len() && walked + lists[k].1.len() <= touched / 8 {
-            walked += lists[k].1.len();
-            walk(mins, k);
-            k += 1;
-        }
+        let mut k = probe(&lists, mins, &mut walk);
         if k == lists.len() {
             return None;
         }
@@ -249,6 +242,12 @@ impl Database {
         }
     }
 
+    /// Whether the bound of the module docs holds for `bow` (γₙ is no bound from 2²² query
+    /// words on) and its exact scores can use the dense query table.
+    fn early_applies(&self, bow: &BowVector) -> bool {
+        (bow.len() as f64) * F32_UNIT < 0.25 && self.word_count as usize <= DENSE_QUERY_MAX_WORDS
+    }
+
     /// The query's words that have a posting list, with their phase-1 values, shortest list
     /// first.
     fn l1_lists(&self, bow: &BowVector) -> Vec<(f32, &PostingList)> {
@@ -311,23 +310,18 @@ impl Database {
         max_results: usize,
         limit: usize,
     ) -> f64 {
-        let nq = bow.len() as f64;
-        if nq * F32_UNIT >= 0.25 || self.word_count as usize > DENSE_QUERY_MAX_WORDS {
+        if !self.early_applies(bow) {
             return f64::NEG_INFINITY;
         }
         let lists = self.l1_lists(bow);
-        let touched: usize = lists.iter().map(|(_, l)| l.len()).sum();
-        let mut walked = 0;
-        for (k, &(q, list)) in lists.iter().enumerate() {
-            if walked + list.len() > touched / 8 {
-                break;
-            }
+        let mut walk = |mins: &mut [f32], k: usize| {
             if let Some(&(_, ahead)) = lists.get(k + 4) {
                 ahead.prefetch();
             }
-            walked += list.len();
+            let (q, list) = lists[k];
             self.add_l1_list(mins, 0, limit, q, list);
-        }
+        };
+        probe(&lists, mins, &mut walk);
         self.probe_theta(&mins[..limit], table, bow, 0, max_results)
             .map_or(f64::NEG_INFINITY, |(nth, _)| nth)
     }
@@ -352,4 +346,21 @@ impl Database {
         }
         best.into_iter().map(|(_, slot)| slot).collect()
     }
+}
+
+/// Step 1's walk: `walk(mins, k)` for the shortest lists, up to 1/8 of the postings the query
+/// touches; returns the number of lists walked.
+fn probe(
+    lists: &[(f32, &PostingList)],
+    mins: &mut [f32],
+    walk: &mut impl FnMut(&mut [f32], usize),
+) -> usize {
+    let touched: usize = lists.iter().map(|(_, l)| l.len()).sum();
+    let (mut k, mut walked) = (0, 0);
+    while k < lists.len() && walked + lists[k].1.len() <= touched / 8 {
+        walked += lists[k].1.len();
+        walk(mins, k);
+        k += 1;
+    }
+    k
 }

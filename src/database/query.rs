@@ -143,6 +143,16 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
+/// Readies L1's accumulators for `n` slots: whole blocks, so that a run's slots index a
+/// fixed-size array (no bounds check per posting); only the first `n` are zeroed and read.
+fn zero_blocks(mins: &mut Vec<f32>, n: usize) {
+    let padded = n.div_ceil(BLOCK) * BLOCK;
+    if mins.len() < padded {
+        mins.resize(padded, 0.0);
+    }
+    mins[..n].fill(0.0);
+}
+
 /// `f` on the calling thread's scratch buffers (fresh ones if they are in use: a query
 /// nested in another on the same thread, e.g. through a rayon join).
 fn with_scratch<T>(f: impl FnOnce(&mut Scratch) -> T) -> T {
@@ -304,16 +314,9 @@ impl Database {
         // query's true matches lie in another range, and would make it walk nearly every list.
         let hint =
             if self.scoring == ScoringType::L1 && (1..=EARLY_MAX_RESULTS).contains(&max_results) {
-                let limit = match max_id {
-                    Some(m) => self.slot_ids.partition_point(|&id| id < m),
-                    None => self.slot_ids.len(),
-                };
+                let limit = self.slot_limit(max_id);
                 with_scratch(|scratch| {
-                    let padded = limit.div_ceil(BLOCK) * BLOCK;
-                    if scratch.mins.len() < padded {
-                        scratch.mins.resize(padded, 0.0);
-                    }
-                    scratch.mins[..limit].fill(0.0);
+                    zero_blocks(&mut scratch.mins, limit);
                     self.l1_theta(
                         &mut scratch.mins,
                         &mut scratch.q_dense,
@@ -363,11 +366,7 @@ impl Database {
         hint: f64,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
         debug_assert_eq!(part.start % BLOCK, 0);
-        let limit = match max_id {
-            Some(m) => self.slot_ids.partition_point(|&id| id < m),
-            None => self.slot_ids.len(),
-        }
-        .min(part.end);
+        let limit = self.slot_limit(max_id).min(part.end);
         // Slots `lo..limit` are scored; the buffers are indexed by slot − lo. A part wholly
         // at or above `max_id` holds no candidate.
         if part.start >= limit {
@@ -392,13 +391,7 @@ impl Database {
             sums.resize(n, 0.0);
             counts.resize(n, 0);
         } else {
-            // Whole blocks, so that a run's slots index a fixed-size array (no bounds check
-            // per posting); only the slots below `limit` are zeroed and read.
-            let padded = n.div_ceil(BLOCK) * BLOCK;
-            if mins.len() < padded {
-                mins.resize(padded, 0.0);
-            }
-            mins[..n].fill(0.0);
+            zero_blocks(mins, n);
         }
         let (s, c) = (&mut sums[..], &mut counts[..]);
         // Whether a list of the query's words holds a negative value (L1's never do).
@@ -720,6 +713,14 @@ impl Database {
                 block[p.offset()] += min(q, p.value());
             }
         });
+    }
+
+    /// The number of slots holding ids below `max_id` (all of them for `None`).
+    fn slot_limit(&self, max_id: Option<EntryId>) -> usize {
+        match max_id {
+            Some(m) => self.slot_ids.partition_point(|&id| id < m),
+            None => self.slot_ids.len(),
+        }
     }
 
     /// The slot limit to cut posting lists at when only the slots below `limit` are summed.
