@@ -48,7 +48,7 @@
 //! range) + 4(n + n_e + 4)·2⁻⁵²·(‖q‖₁ + ‖d‖₁) (`ScoringType::score`'s own rounding), with n_e
 //! and ‖d‖₁ the largest over the database's entries.
 
-use super::inverted_index::PostingList;
+use super::inverted_index::{PostingList, BLOCK};
 use super::query::{
     l1_query_value, QueryResult, DENSE_QUERY_MAX_WORDS, F32_UNIT, F64_UNIT, VALUE_ABS, VALUE_UNIT,
 };
@@ -91,14 +91,38 @@ thread_local! {
 /// Least number of entries scored exactly to set θ.
 const PROBE_MIN: usize = 8;
 
+/// Where [`query_l1_early`](Database::query_l1_early) starts.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Start {
+    /// From nothing summed: it probes itself. `hint` is a score N entries of the database
+    /// are known to reach (−∞ when none is known): θ is at least it.
+    Fresh { hint: f64 },
+    /// The first `lists` lists of [`l1_lists`](Database::l1_lists) are already summed into
+    /// the accumulators (step 1 done by the caller: [`query_parallel`]'s per-range probes),
+    /// and θ is `theta` (−∞ when undefined).
+    ///
+    /// [`query_parallel`]: Database::query_parallel
+    Probed { lists: usize, theta: f64 },
+}
+
+/// The probe of one range of slots for [`query_parallel`](Database::query_parallel): its
+/// accumulators after step 1 (whole blocks) and the slots of its largest sums.
+pub(super) struct RangeProbe {
+    /// Per-slot sums of the probed lists (slot = the range's start + index).
+    pub(super) mins: Vec<f32>,
+    /// The live slots of the range's `max(N, 8)` largest non-zero sums.
+    pub(super) best: Vec<usize>,
+}
+
 impl Database {
     /// The top `max_results` (> 0) entries of the slots `lo..limit` under L1, or `None`
     /// when early termination does not apply; every list has then been summed into
-    /// `mins[..limit − lo]` (zeroed by the caller), and phase 1 is complete. `table` is the
-    /// query's dense table buffer (all zeros, and left so). `hint` is a score N entries of
-    /// the database are known to reach (−∞ when none is known): θ is at least it, and the
-    /// slots' best entries below it are left out (see
-    /// [`query_parallel`](Database::query_parallel), whose ranges share the θ of the whole).
+    /// `mins[..limit − lo]` (zeroed by the caller, or holding the probe's sums with
+    /// [`Start::Probed`]), and phase 1 is complete. `table` is the query's dense table buffer
+    /// (all zeros, and left so). `start` says whether step 1 is still to do
+    /// ([`Start::Fresh`]; its `hint` raises θ, and the slots' best entries below it are left
+    /// out) or was done by the caller ([`Start::Probed`], with the θ of the whole database:
+    /// see [`query_parallel`](Database::query_parallel), whose ranges share it).
     /// `floor` is the threshold of [`query_at_least`](Database::query_at_least) (−∞ for a
     /// plain query): entries below it are only needed if one is the best of all, so θ is at
     /// least min(floor, θ₁), θ₁ the best probed score (a score the best entry reaches).
@@ -111,7 +135,7 @@ impl Database {
         max_results: usize,
         lo: usize,
         limit: usize,
-        hint: f64,
+        start: Start,
         floor: f64,
     ) -> Option<Vec<QueryResult>> {
         debug_assert!(self.scoring == ScoringType::L1 && max_results > 0);
@@ -131,8 +155,12 @@ impl Database {
             None
         };
 
+        let walked = match start {
+            Start::Fresh { .. } => 0,
+            Start::Probed { lists, .. } => lists,
+        };
         if !self.early_applies(bow) {
-            return finish(mins, 0, &mut walk);
+            return finish(mins, walked, &mut walk);
         }
         // The bound's constants (see the module docs).
         let nq = bow.len() as f64;
@@ -151,17 +179,25 @@ impl Database {
             rest[k] = rest[k + 1] + lists[k].0 as f64;
         }
 
-        // 1. Probe.
-        let mut k = probe(&lists, mins, &mut walk);
+        // 1. Probe (unless the caller did).
+        let (mut k, theta) = match start {
+            Start::Fresh { hint } => {
+                let k = probe(&lists, mins, &mut walk);
+                if k == lists.len() {
+                    return None;
+                }
+                let best = self.best_sums(&mins[..n], lo, max_results.max(PROBE_MIN));
+                let theta = match self.probe_theta(&best, table, bow, max_results) {
+                    Some((nth, best)) => nth.max(floor.min(best)),
+                    None => f64::NEG_INFINITY,
+                };
+                (k, theta.max(hint))
+            }
+            Start::Probed { lists: k, theta } => (k, theta),
+        };
         if k == lists.len() {
             return None;
         }
-        let own = self.probe_theta(&mins[..n], table, bow, lo, max_results);
-        let theta = match own {
-            Some((nth, best)) => nth.max(floor.min(best)),
-            None => f64::NEG_INFINITY,
-        }
-        .max(hint);
         if theta == f64::NEG_INFINITY {
             return finish(mins, k, &mut walk);
         }
@@ -244,13 +280,13 @@ impl Database {
 
     /// Whether the bound of the module docs holds for `bow` (γₙ is no bound from 2²² query
     /// words on) and its exact scores can use the dense query table.
-    fn early_applies(&self, bow: &BowVector) -> bool {
+    pub(super) fn early_applies(&self, bow: &BowVector) -> bool {
         (bow.len() as f64) * F32_UNIT < 0.25 && self.word_count as usize <= DENSE_QUERY_MAX_WORDS
     }
 
     /// The query's words that have a posting list, with their phase-1 values, shortest list
     /// first.
-    fn l1_lists(&self, bow: &BowVector) -> Vec<(f32, &PostingList)> {
+    pub(super) fn l1_lists(&self, bow: &BowVector) -> Vec<(f32, &PostingList)> {
         let mut lists: Vec<(f32, &PostingList)> = bow
             .entries()
             .iter()
@@ -260,19 +296,16 @@ impl Database {
         lists
     }
 
-    /// θ of step 1 from the probe's sums `mins` (slot = `lo` + index): the N-th best exact
-    /// score of the `max(N, 8)` live entries of the largest sums, and the best of them, or
-    /// `None` when fewer than N entries have a non-zero sum. `table` as in
-    /// [`query_l1_early`](Self::query_l1_early).
+    /// θ of step 1 from the live slots `probe` (the largest probed sums): the N-th best exact
+    /// score among them, and the best of them, or `None` when there are fewer than N.
+    /// `table` as in [`query_l1_early`](Self::query_l1_early).
     fn probe_theta(
         &self,
-        mins: &[f32],
+        probe: &[usize],
         table: &mut Vec<f64>,
         bow: &BowVector,
-        lo: usize,
         max_results: usize,
     ) -> Option<(f64, f64)> {
-        let probe = self.best_sums(mins, lo, max_results.max(PROBE_MIN));
         if probe.len() < max_results {
             return None;
         }
@@ -298,31 +331,45 @@ impl Database {
         Some((probed[max_results - 1], probed[0]))
     }
 
-    /// A score the top `max_results` (> 0) entries below slot `limit` reach under L1: step
-    /// 1's θ over all those slots (−∞ when undefined), for the ranges of
-    /// [`query_parallel`](Database::query_parallel). `mins` as in
-    /// [`query_l1_early`](Self::query_l1_early) (zeroed up to `limit`; left holding sums).
-    pub(super) fn l1_theta(
+    /// Step 1 over the slots `lo..limit` of one range (`lo` a multiple of [`BLOCK`]), for
+    /// [`query_parallel`](Database::query_parallel): the number of lists probed (the same
+    /// for every range: [`probe`] chooses them from the lengths of whole lists), the range's
+    /// sums of them and its best slots. `lists` is [`l1_lists`](Self::l1_lists)'s.
+    pub(super) fn probe_range(
         &self,
-        mins: &mut [f32],
-        table: &mut Vec<f64>,
-        bow: &BowVector,
+        lists: &[(f32, &PostingList)],
         max_results: usize,
+        lo: usize,
         limit: usize,
-    ) -> f64 {
-        if !self.early_applies(bow) {
-            return f64::NEG_INFINITY;
-        }
-        let lists = self.l1_lists(bow);
+    ) -> (usize, RangeProbe) {
+        let n = limit - lo;
+        let mut mins = vec![0.0f32; n.div_ceil(BLOCK) * BLOCK];
         let mut walk = |mins: &mut [f32], k: usize| {
             if let Some(&(_, ahead)) = lists.get(k + 4) {
                 ahead.prefetch();
             }
             let (q, list) = lists[k];
-            self.add_l1_list(mins, 0, limit, q, list);
+            self.add_l1_list(mins, lo, limit, q, list);
         };
-        probe(&lists, mins, &mut walk);
-        self.probe_theta(&mins[..limit], table, bow, 0, max_results)
+        let k = probe(lists, &mut mins, &mut walk);
+        let best = self.best_sums(&mins[..n], lo, max_results.max(PROBE_MIN));
+        (k, RangeProbe { mins, best })
+    }
+
+    /// θ of the whole database from the probes of its ranges: the N-th best exact score of
+    /// all their best slots, −∞ when undefined. It is a score N entries reach, and (ties of
+    /// sums aside) at least the θ of one probe over every slot ([`Start::Fresh`]'s), since
+    /// that probe's `max(N, 8)` best slots are among the ranges' best. `table` as in
+    /// [`query_l1_early`](Self::query_l1_early).
+    pub(super) fn ranges_theta(
+        &self,
+        probes: &[RangeProbe],
+        table: &mut Vec<f64>,
+        bow: &BowVector,
+        max_results: usize,
+    ) -> f64 {
+        let slots: Vec<usize> = probes.iter().flat_map(|p| p.best.iter().copied()).collect();
+        self.probe_theta(&slots, table, bow, max_results)
             .map_or(f64::NEG_INFINITY, |(nth, _)| nth)
     }
 

@@ -49,7 +49,7 @@ use std::cell::RefCell;
 
 use rayon::prelude::*;
 
-use super::early_termination::EARLY_MAX_RESULTS;
+use super::early_termination::{RangeProbe, Start, EARLY_MAX_RESULTS};
 use super::inverted_index::{PostingList, BLOCK};
 use super::{Database, EntryId, EntryStats};
 use crate::bow::BowVector;
@@ -247,28 +247,18 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
-        self.query_part(
-            bow,
-            max_results,
-            max_id,
-            min_score,
-            0..usize::MAX,
-            f64::NEG_INFINITY,
-        )
-    }
-
-    /// [`query_with`](Self::query_with) on the calling thread's scratch buffers.
-    fn query_part(
-        &self,
-        bow: &BowVector,
-        max_results: usize,
-        max_id: Option<EntryId>,
-        min_score: Option<f64>,
-        part: std::ops::Range<usize>,
-        hint: f64,
-    ) -> (Vec<QueryResult>, Option<QueryResult>) {
         with_scratch(|scratch| {
-            self.query_with(scratch, bow, max_results, max_id, min_score, part, hint)
+            self.query_with(
+                scratch,
+                bow,
+                max_results,
+                max_id,
+                min_score,
+                0..usize::MAX,
+                Start::Fresh {
+                    hint: f64::NEG_INFINITY,
+                },
+            )
         })
     }
 
@@ -309,34 +299,74 @@ impl Database {
         if parts <= 1 {
             return Ok(self.query_scratch(bow, max_results, max_id, None).0);
         }
-        // Under L1 every range stops at the θ of the whole (step 1 of early termination, on
-        // this thread): a range's own θ, from its own best entries, is lower where the
-        // query's true matches lie in another range, and would make it walk nearly every list.
-        let hint =
-            if self.scoring == ScoringType::L1 && (1..=EARLY_MAX_RESULTS).contains(&max_results) {
-                let limit = self.slot_limit(max_id);
-                with_scratch(|scratch| {
-                    zero_blocks(&mut scratch.mins, limit);
-                    self.l1_theta(
-                        &mut scratch.mins,
-                        &mut scratch.q_dense,
+        let range = |k: usize| (blocks * k / parts * BLOCK)..(blocks * (k + 1) / parts * BLOCK);
+        let limit = self.slot_limit(max_id);
+        // Under L1 every range stops at the θ of the whole: a range's own θ, from its own
+        // best entries, is lower where the query's true matches lie in another range, and
+        // would make it walk nearly every list. Step 1 of early termination runs on every
+        // range at once; their best slots, scored together, give θ; each range then goes on
+        // from its probed sums.
+        let early = self.scoring == ScoringType::L1
+            && (1..=EARLY_MAX_RESULTS).contains(&max_results)
+            && self.early_applies(bow);
+        let mut merged: Vec<QueryResult> = if early {
+            let lists = self.l1_lists(bow);
+            let probed: Vec<(usize, RangeProbe)> = (0..parts)
+                .into_par_iter()
+                .map(|k| {
+                    let r = range(k);
+                    let end = limit.min(r.end).max(r.start);
+                    self.probe_range(&lists, max_results, r.start, end)
+                })
+                .collect();
+            let walked = probed.first().map_or(0, |&(k, _)| k);
+            let (probes, theta): (Vec<RangeProbe>, f64) = {
+                let probes: Vec<RangeProbe> = probed.into_iter().map(|(_, p)| p).collect();
+                let theta = with_scratch(|scratch| {
+                    self.ranges_theta(&probes, &mut scratch.q_dense, bow, max_results)
+                });
+                (probes, theta)
+            };
+            probes
+                .into_par_iter()
+                .enumerate()
+                .map(|(k, probe)| {
+                    let mut scratch = Scratch {
+                        mins: probe.mins,
+                        ..Scratch::default()
+                    };
+                    let start = Start::Probed {
+                        lists: walked,
+                        theta,
+                    };
+                    self.query_with(
+                        &mut scratch,
                         bow,
                         max_results,
-                        limit,
+                        max_id,
+                        None,
+                        range(k),
+                        start,
                     )
-                })
-            } else {
-                f64::NEG_INFINITY
-            };
-        let mut merged: Vec<QueryResult> = (0..parts)
-            .into_par_iter()
-            .map(|k| {
-                let range = (blocks * k / parts * BLOCK)..(blocks * (k + 1) / parts * BLOCK);
-                self.query_part(bow, max_results, max_id, None, range, hint)
                     .0
-            })
-            .flatten()
-            .collect();
+                })
+                .flatten()
+                .collect()
+        } else {
+            (0..parts)
+                .into_par_iter()
+                .map(|k| {
+                    with_scratch(|scratch| {
+                        let start = Start::Fresh {
+                            hint: f64::NEG_INFINITY,
+                        };
+                        self.query_with(scratch, bow, max_results, max_id, None, range(k), start)
+                            .0
+                    })
+                })
+                .flatten()
+                .collect()
+        };
         // Slots increase with entry ids, so ties break by entry id as `query` breaks them by
         // slot.
         let scoring = self.scoring;
@@ -363,7 +393,7 @@ impl Database {
         max_id: Option<EntryId>,
         min_score: Option<f64>,
         part: std::ops::Range<usize>,
-        hint: f64,
+        start: Start,
     ) -> (Vec<QueryResult>, Option<QueryResult>) {
         debug_assert_eq!(part.start % BLOCK, 0);
         let limit = self.slot_limit(max_id).min(part.end);
@@ -390,8 +420,11 @@ impl Database {
         if counted {
             sums.resize(n, 0.0);
             counts.resize(n, 0);
-        } else {
+        } else if matches!(start, Start::Fresh { .. }) {
             zero_blocks(mins, n);
+        } else {
+            // Probed: the caller's accumulators hold the probe's sums, in whole blocks.
+            debug_assert!(mins.len() >= n.div_ceil(BLOCK) * BLOCK);
         }
         let (s, c) = (&mut sums[..], &mut counts[..]);
         // Whether a list of the query's words holds a negative value (L1's never do).
@@ -401,7 +434,7 @@ impl Database {
                     let table = &mut scratch.q_dense;
                     let floor = min_score.unwrap_or(f64::NEG_INFINITY);
                     let early =
-                        self.query_l1_early(mins, table, bow, max_results, lo, limit, hint, floor);
+                        self.query_l1_early(mins, table, bow, max_results, lo, limit, start, floor);
                     if let Some(results) = early {
                         // Best first: the first is the best of all (θ ≤ its score), and the
                         // threshold cuts a prefix.
