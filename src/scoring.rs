@@ -218,19 +218,35 @@ struct Dense<'a> {
     b: &'a BowVector,
 }
 
+/// Words of `b` gathered per step of [`Dense`]'s sum.
+const GATHER: usize = 64;
+
 impl CommonSum for Dense<'_> {
-    /// Branch-free like [`sum_common`]: a word absent from the query (table value 0) adds
-    /// `+0.0`, which leaves the sum's bits unchanged (see there).
+    /// In two passes per run of [`GATHER`] words of `b`, both branch-free: the first looks
+    /// each word up in the table and appends its pair (v, w) to a buffer, advancing the
+    /// buffer's end only when the word is in the query (v ≠ 0); the second adds the terms of
+    /// the gathered pairs in order. The sum is that of the common words' terms in increasing
+    /// word id, as [`sum_common`]'s; only the common words are on the chain of dependent
+    /// additions (a third to a half of a keyframe's words against a revisit, fewer against
+    /// another place), and no term is evaluated for an absent word.
     #[inline(always)]
     fn sum(&self, term: impl Fn(f64, f64) -> f64) -> (f64, u32) {
         let mut sum = 0.0;
         let mut n = 0;
-        for &(word, w) in self.b.entries() {
-            let v = self.q_dense[word as usize];
-            let present = v != 0.0;
-            let t = term(v, w);
-            sum += if present { t } else { 0.0 };
-            n += present as u32;
+        let mut vs = [0.0f64; GATHER];
+        let mut ws = [0.0f64; GATHER];
+        for run in self.b.entries().chunks(GATHER) {
+            let mut m = 0;
+            for &(word, w) in run {
+                let v = self.q_dense[word as usize];
+                vs[m] = v;
+                ws[m] = w;
+                m += (v != 0.0) as usize;
+            }
+            for (&v, &w) in vs[..m].iter().zip(&ws[..m]) {
+                sum += term(v, w);
+            }
+            n += m as u32;
         }
         (sum, n)
     }
@@ -459,25 +475,46 @@ mod tests {
         v
     }
 
+    /// The dense-table score and count of `a` against `b` (words below `vocab`) are the
+    /// merge's, bit for bit, under every scoring.
+    fn check_dense_is_merge(
+        a: &BowVector,
+        b: &BowVector,
+        vocab: usize,
+    ) -> std::result::Result<(), TestCaseError> {
+        for s in ScoringType::ALL {
+            let (v, w) = (normalised(a.clone(), s), normalised(b.clone(), s));
+            prop_assume!(v.entries().iter().all(|&(_, x)| x > 0.0));
+            let mut table = vec![0.0; vocab];
+            for &(word, x) in v.entries() {
+                table[word as usize] = x;
+            }
+            let (merged, n) = s.score_and_common_words(&v, &w);
+            let (dense, m) = s.score_and_common_words_dense(&v, &table, &w);
+            prop_assert_eq!(merged.to_bits(), dense.to_bits(), "{:?}", s);
+            prop_assert_eq!(n, m);
+            // A table too short for `w` falls back to the merge.
+            let (short, k) = s.score_and_common_words_dense(&v, &table[..1], &w);
+            prop_assert_eq!(merged.to_bits(), short.to_bits());
+            prop_assert_eq!(n, k);
+        }
+        Ok(())
+    }
+
     proptest! {
         #[test]
         fn dense_table_scores_are_the_merge_bits(a in sparse(60, 40), b in sparse(60, 40)) {
-            for s in ScoringType::ALL {
-                let (v, w) = (normalised(a.clone(), s), normalised(b.clone(), s));
-                prop_assume!(v.entries().iter().all(|&(_, x)| x > 0.0));
-                let mut table = vec![0.0; 60];
-                for &(word, x) in v.entries() {
-                    table[word as usize] = x;
-                }
-                let (merged, n) = s.score_and_common_words(&v, &w);
-                let (dense, m) = s.score_and_common_words_dense(&v, &table, &w);
-                prop_assert_eq!(merged.to_bits(), dense.to_bits(), "{:?}", s);
-                prop_assert_eq!(n, m);
-                // A table too short for `w` falls back to the merge.
-                let (short, k) = s.score_and_common_words_dense(&v, &table[..1], &w);
-                prop_assert_eq!(merged.to_bits(), short.to_bits());
-                prop_assert_eq!(n, k);
-            }
+            check_dense_is_merge(&a, &b, 60)?;
+        }
+
+        /// Vectors longer than the dense sum's gathering runs (several full runs and a
+        /// partial one).
+        #[test]
+        fn dense_table_scores_of_long_vectors_are_the_merge_bits(
+            a in sparse(600, 400),
+            b in sparse(600, 400),
+        ) {
+            check_dense_is_merge(&a, &b, 600)?;
         }
 
         #[test]
