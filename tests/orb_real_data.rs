@@ -69,3 +69,56 @@ fn orbslam_selection_delivers_the_requested_features_on_drive_frames() {
     // OpenCV's selection, with its single threshold of 20, starves on these frames.
     assert!(mean_cv < 0.8 * mean_slam, "{mean_cv} vs {mean_slam}");
 }
+
+/// FNV-1a (64-bit) over every keypoint field (`x`, `y`, `size`, `angle`, `response` as their
+/// `f32` bits, `octave`) and every descriptor byte of each frame's features, in order.
+fn features_hash(extractor: &OrbExtractor, frames: &[std::path::PathBuf]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for path in frames {
+        let image = common::opencv_agc::min_max_agc(&ThermalFrame::load(path).unwrap());
+        let f = extractor.extract(&image).unwrap();
+        eat(&(f.len() as u64).to_le_bytes());
+        for (k, d) in f.keypoints.iter().zip(&f.descriptors) {
+            for v in [k.x, k.y, k.size, k.angle, k.response] {
+                eat(&v.to_bits().to_le_bytes());
+            }
+            eat(&[k.octave]);
+            eat(d.as_bytes());
+        }
+    }
+    h
+}
+
+/// Speed work on the native ORB must not change its output: the features of both selections
+/// on the 100 drive frames (preprocessed as `benches/orb.rs` does) hash to the values the
+/// code of commit cf4fe9f gave (obtained by running this test there, on x86-64 with AVX2 and
+/// FMA; the scalar paths are held equal to the vector ones by the unit tests). A deliberate
+/// change of the output must update these values and say why.
+#[test]
+#[ignore = "reads the real drive frames (../shared/data or $THERMAL_VPR_DATA)"]
+fn features_on_drive_frames_are_bit_identical_to_the_recorded_ones() {
+    let frames = common::drive_frames();
+    let cases = [
+        ("orbslam_defaults", OrbParams::orbslam_defaults(), 0x4d31_aece_20b4_8dba),
+        ("opencv_defaults", OrbParams::opencv_defaults(), 0x4c80_8eab_c375_4436),
+        (
+            "opencv_defaults 1000",
+            OrbParams::opencv_defaults().with_n_features(1000),
+            0xbc84_b6c6_d1c5_81e5,
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (name, params, expected) in cases {
+        let got = features_hash(&OrbExtractor::new(params).unwrap(), &frames);
+        println!("{name}: {got:#018x}");
+        if got != expected {
+            failures.push(format!("{name}: {got:#018x}, recorded {expected:#018x}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
