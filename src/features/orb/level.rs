@@ -58,6 +58,15 @@ pub(crate) struct LevelScratch {
     pub(super) cells: Vec<(u32, Corner)>,
     /// ORB-SLAM mode: per column, its cell column and same-cell neighbour flags.
     pub(super) col_cells: Vec<(u32, u8)>,
+    /// ORB-SLAM mode: per column, 0xff when its left neighbour lies in its cell, else 0.
+    pub(super) col_left: Vec<u8>,
+    /// ORB-SLAM mode: per column, 0xff when its right neighbour lies in its cell, else 0.
+    pub(super) col_right: Vec<u8>,
+    /// ORB-SLAM mode: a row of zeros, the neighbour row across a cell edge.
+    pub(super) zero_row: Vec<u8>,
+    /// ORB-SLAM mode: per pixel of a row, whether it is a local maximum in its cell (a bit
+    /// each).
+    pub(super) bits: Vec<u64>,
     /// ORB-SLAM mode: per row, its cell row and same-cell neighbour flags.
     pub(super) row_cells: Vec<(u32, u8)>,
     /// ORB-SLAM mode: start of each cell's corners in `grouped`.

@@ -9,6 +9,41 @@ use super::distribution::Candidate;
 use super::fast::{self, Corner};
 use super::level::{LevelInput, LevelKeypoint, LevelScratch};
 
+/// One row of the score map around the pixels `e..w − e` of row `y`, for [`row_maxima`]:
+/// `up`, `mid` and `down` are rows `y − 1`, `y`, `y + 1` from column `e − 1` through `w − e`
+/// (a row of zeros for a neighbour row in another cell); `left` and `right` hold, per pixel,
+/// 0xff when its left (right) neighbour lies in the same cell and 0 otherwise.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    up: &'a [u8],
+    mid: &'a [u8],
+    down: &'a [u8],
+    left: &'a [u8],
+    right: &'a [u8],
+}
+
+/// Sets bit `i` of `bits` (bit `i % 64` of word `i / 64`, which the caller zeroes) when pixel
+/// `i` of the row is strictly larger than each of its 8 neighbours that lie in its cell
+/// (neighbours in other cells count as 0): a corner's score beats them all, a non-corner (0)
+/// never does. `n = r.left.len()` pixels; `bits` holds at least `n` bits.
+fn row_maxima(r: Rows<'_>, bits: &mut [u64]) {
+    let n = r.left.len();
+    let (up, mid, down) = (&r.up[..n + 2], &r.mid[..n + 2], &r.down[..n + 2]);
+    let right = &r.right[..n];
+    for (i, &l) in r.left.iter().enumerate() {
+        let rt = right[i];
+        let best = (mid[i] & l)
+            .max(mid[i + 2] & rt)
+            .max(up[i + 1])
+            .max(down[i + 1])
+            .max(up[i] & l)
+            .max(up[i + 2] & rt)
+            .max(down[i] & l)
+            .max(down[i + 2] & rt);
+        bits[i / 64] |= u64::from(mid[i + 1] > best) << (i % 64);
+    }
+}
+
 /// The keypoints of `level` into `ls.keypoints` (module docs): FAST per cell (initial
 /// threshold `ini`, else the minimum one `min`; cells of nominal side `cell`), quadtree.
 pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &mut LevelScratch) {
@@ -53,44 +88,70 @@ pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &
     let n_cells = n_rows * n_cols;
     ls.cell_start.clear();
     ls.cell_start.resize(n_cells + 1, 0);
-    // Branch-free: every corner is written, the count advances only for maxima.
+    // Column masks (0xff when the left / right neighbour lies in the same cell) for the
+    // row-wise suppression.
+    ls.col_left.clear();
+    ls.col_right.clear();
+    ls.col_left
+        .extend(ls.col_cells.iter().map(|&(_, f)| 0u8.wrapping_sub(f & 1)));
+    ls.col_right
+        .extend(ls.col_cells.iter().map(|&(_, f)| 0u8.wrapping_sub(f >> 1)));
+    ls.zero_row.clear();
+    ls.zero_row.resize(w, 0);
+    ls.bits.clear();
+    ls.bits.resize((w - 2 * e).div_ceil(64), 0);
     ls.cells.clear();
-    ls.cells.resize(
-        ls.corners.len(),
-        (
-            0,
-            Corner {
-                x: 0,
-                y: 0,
-                score: 0,
-            },
-        ),
-    );
-    let mut kept = 0;
     let d = &ls.map.data;
-    for &c in &ls.corners {
-        let (x, y) = (c.x as usize, c.y as usize);
-        let (j, fx) = ls.col_cells[x];
+    for y in e..h - e {
         let (i, fy) = ls.row_cells[y];
-        let at = y * w + x;
-        // Neighbours in the next cell count as 0 (masks are 0x00 or 0xff).
-        let (l, r) = (0u8.wrapping_sub(fx & 1), 0u8.wrapping_sub(fx >> 1));
-        let (u, b) = (0u8.wrapping_sub(fy & 1), 0u8.wrapping_sub(fy >> 1));
-        let best = (d[at - 1] & l)
-            .max(d[at + 1] & r)
-            .max(d[at - w] & u)
-            .max(d[at + w] & b)
-            .max(d[at - w - 1] & l & u)
-            .max(d[at - w + 1] & r & u)
-            .max(d[at + w - 1] & l & b)
-            .max(d[at + w + 1] & r & b);
-        let is_max = usize::from(c.score > best);
-        let id = i as usize * n_cols + j as usize;
-        ls.cells[kept] = (id as u32, c);
-        ls.cell_start[id + 1] += is_max as u32;
-        kept += is_max;
+        // A neighbour row in the next cell counts as zeros.
+        let up = if fy & 1 != 0 {
+            &d[(y - 1) * w..y * w]
+        } else {
+            &ls.zero_row[..]
+        };
+        let down = if fy >> 1 != 0 {
+            &d[(y + 1) * w..(y + 2) * w]
+        } else {
+            &ls.zero_row[..]
+        };
+        let mid = &d[y * w..(y + 1) * w];
+        let rows = Rows {
+            up: &up[e - 1..w - e + 1],
+            mid: &mid[e - 1..w - e + 1],
+            down: &down[e - 1..w - e + 1],
+            left: &ls.col_left[e..w - e],
+            right: &ls.col_right[e..w - e],
+        };
+        ls.bits.iter_mut().for_each(|b| *b = 0);
+        #[cfg(target_arch = "x86_64")]
+        let vector = avx2.filter(|_| rows.left.len() >= 32);
+        #[cfg(not(target_arch = "x86_64"))]
+        let vector: Option<()> = None;
+        match vector {
+            // SAFETY: the token proves AVX2; the row holds at least 32 pixels (just checked)
+            // and `Rows`' slices have the lengths `avx2::row_maxima` needs (made so above).
+            #[cfg(target_arch = "x86_64")]
+            Some(token) => unsafe { avx2::row_maxima(token, rows, &mut ls.bits) },
+            _ => row_maxima(rows, &mut ls.bits),
+        }
+        let row_id = i as usize * n_cols;
+        for (word, &b) in ls.bits.iter().enumerate() {
+            let mut b = b;
+            while b != 0 {
+                let x = e + word * 64 + b.trailing_zeros() as usize;
+                b &= b - 1;
+                let id = row_id + ls.col_cells[x].0 as usize;
+                let c = Corner {
+                    x: x as u32,
+                    y: y as u32,
+                    score: mid[x],
+                };
+                ls.cells.push((id as u32, c));
+                ls.cell_start[id + 1] += 1;
+            }
+        }
     }
-    ls.cells.truncate(kept);
     ls.map.clear(&ls.corners);
     // Group by cell (a counting sort keeps the row-major order within each cell).
     for id in 0..n_cells {
@@ -140,5 +201,122 @@ pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &
             response: ls.candidates[i as usize].response,
             angle: 0.0,
         });
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::Rows;
+    use crate::features::simd::Avx2Token;
+    use std::arch::x86_64::*;
+
+    /// [`super::row_maxima`], 32 pixels per step; the last step overlaps the previous one
+    /// (its pixels get the same bits again). Blocks whose own scores are all zero have no
+    /// maximum and are skipped.
+    ///
+    /// # Safety
+    /// `n = r.left.len() ≥ 32`, `r.right.len() ≥ n`, `r.up`, `r.mid` and `r.down` hold at
+    /// least `n + 2` bytes and `bits` at least `n` bits (checked, the function panics
+    /// otherwise): the blocks load bytes `s .. s + 34` of the three rows and `s .. s + 32` of
+    /// the masks for starts `s ≤ n − 32`. (AVX2 is proven by the token.)
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn row_maxima(_: Avx2Token, r: Rows<'_>, bits: &mut [u64]) {
+        let n = r.left.len();
+        assert!(
+            n >= 32
+                && r.right.len() >= n
+                && r.up.len() >= n + 2
+                && r.mid.len() >= n + 2
+                && r.down.len() >= n + 2
+                && bits.len() * 64 >= n
+        );
+        let load = |p: &[u8], i: usize| _mm256_loadu_si256(p.as_ptr().add(i) as *const __m256i);
+        let zero = _mm256_setzero_si256();
+        let mut s = 0;
+        loop {
+            let c = load(r.mid, s + 1);
+            if _mm256_testz_si256(c, c) == 0 {
+                let (l, rt) = (load(r.left, s), load(r.right, s));
+                let mut best = _mm256_max_epu8(load(r.up, s + 1), load(r.down, s + 1));
+                let lefts = _mm256_max_epu8(
+                    load(r.mid, s),
+                    _mm256_max_epu8(load(r.up, s), load(r.down, s)),
+                );
+                let rights = _mm256_max_epu8(
+                    load(r.mid, s + 2),
+                    _mm256_max_epu8(load(r.up, s + 2), load(r.down, s + 2)),
+                );
+                best = _mm256_max_epu8(best, _mm256_and_si256(lefts, l));
+                best = _mm256_max_epu8(best, _mm256_and_si256(rights, rt));
+                // c > best ⇔ saturating c − best ≠ 0.
+                let not_max = _mm256_cmpeq_epi8(_mm256_subs_epu8(c, best), zero);
+                let m = !(_mm256_movemask_epi8(not_max) as u32) as u64;
+                bits[s / 64] |= m << (s % 64);
+                if s % 64 > 32 {
+                    bits[s / 64 + 1] |= m >> (64 - s % 64);
+                }
+            }
+            if s + 32 >= n {
+                break;
+            }
+            s = (s + 32).min(n - 32);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vector_and_scalar_row_maxima_agree() {
+        let mut seed = 5u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 56) as u8
+        };
+        for n in [1usize, 31, 32, 33, 63, 64, 65, 100, 127, 128, 200, 602] {
+            // Sparse scores, as FAST leaves them, and cell edges every 7 pixels.
+            let mut row = || -> Vec<u8> {
+                (0..n + 2)
+                    .map(|_| if next() < 60 { next() } else { 0 })
+                    .collect()
+            };
+            let (up, mid, down) = (row(), row(), row());
+            let left: Vec<u8> = (0..n).map(|i| if i % 7 == 0 { 0 } else { 0xff }).collect();
+            let right: Vec<u8> = (0..n).map(|i| if i % 7 == 6 { 0 } else { 0xff }).collect();
+            let rows = Rows {
+                up: &up,
+                mid: &mid,
+                down: &down,
+                left: &left,
+                right: &right,
+            };
+            let mut expected = vec![0u64; n.div_ceil(64)];
+            for i in 0..n {
+                let mut best = up[i + 1].max(down[i + 1]);
+                if left[i] != 0 {
+                    best = best.max(up[i]).max(mid[i]).max(down[i]);
+                }
+                if right[i] != 0 {
+                    best = best.max(up[i + 2]).max(mid[i + 2]).max(down[i + 2]);
+                }
+                if mid[i + 1] > best {
+                    expected[i / 64] |= 1 << (i % 64);
+                }
+            }
+            let mut scalar = vec![0u64; n.div_ceil(64)];
+            row_maxima(rows, &mut scalar);
+            assert_eq!(scalar, expected, "scalar, {n} pixels");
+            #[cfg(target_arch = "x86_64")]
+            if let (Some(token), true) = (crate::features::simd::Avx2Token::detect(), n >= 32) {
+                let mut vector = vec![0u64; n.div_ceil(64)];
+                // SAFETY: `token` proves AVX2; the slices have the lengths asked for.
+                unsafe { avx2::row_maxima(token, rows, &mut vector) };
+                assert_eq!(vector, expected, "avx2, {n} pixels");
+            }
+        }
     }
 }
