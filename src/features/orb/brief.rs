@@ -117,8 +117,8 @@ mod avx2 {
         s
     };
 
-    /// Eight tests per step: rotate, round (the default MXCSR mode is round-half-even),
-    /// gather both points' pixels, compare, and take the sign bits as one descriptor byte.
+    /// The offsets of the rotated points eight tests at a time (rotate, round: the default
+    /// MXCSR mode is round-half-even), then one byte load per point and a compare per bit.
     ///
     /// `(a, b)` are `rotation(angle)`: `(cos θ, sin θ)`.
     ///
@@ -126,7 +126,8 @@ mod avx2 {
     /// `|a| ≤ 1`, `|b| ≤ 1`, `plane.stride() ≤ MAX_STRIDE` and
     /// `plane.holds(x, y, R, R, R + 3, R)` with `R = ROTATED_REACH`: then every rotated test
     /// point lies within `R` of `(x, y)` in both coordinates, its 32-bit offset does not
-    /// overflow, and each 4-byte gather (a pixel and the 3 bytes after it) stays in the buffer.
+    /// overflow, and each byte load stays in the buffer (the 3 bytes more to the right that
+    /// the bound allows are not needed).
     /// (AVX2 is proven by the token.)
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn describe(
@@ -141,8 +142,7 @@ mod avx2 {
         let center = plane
             .data()
             .as_ptr()
-            .add(plane.index(x as isize, y as isize)) as *const i32;
-        let low = _mm256_set1_epi32(0xff);
+            .add(plane.index(x as isize, y as isize));
         let offsets = |px: &[f32; 256], py: &[f32; 256], j: usize| {
             let px = _mm256_loadu_ps(px.as_ptr().add(8 * j));
             let py = _mm256_loadu_ps(py.as_ptr().add(8 * j));
@@ -151,14 +151,30 @@ mod avx2 {
             let (ix, iy) = (_mm256_cvtps_epi32(rx), _mm256_cvtps_epi32(ry));
             _mm256_add_epi32(_mm256_mullo_epi32(iy, stride), ix)
         };
+        // The offsets of both points of every test, then one byte load per point (scalar
+        // loads beat AVX2 gathers of 8 pixels).
+        let mut o1 = [0i32; 256];
+        let mut o2 = [0i32; 256];
+        for j in 0..32 {
+            _mm256_storeu_si256(
+                o1.as_mut_ptr().add(8 * j) as *mut __m256i,
+                offsets(&SPLIT.x1, &SPLIT.y1, j),
+            );
+            _mm256_storeu_si256(
+                o2.as_mut_ptr().add(8 * j) as *mut __m256i,
+                offsets(&SPLIT.x2, &SPLIT.y2, j),
+            );
+        }
         let mut out = [0u8; 32];
         for (j, byte) in out.iter_mut().enumerate() {
-            let o1 = offsets(&SPLIT.x1, &SPLIT.y1, j);
-            let o2 = offsets(&SPLIT.x2, &SPLIT.y2, j);
-            let v1 = _mm256_and_si256(_mm256_i32gather_epi32::<1>(center, o1), low);
-            let v2 = _mm256_and_si256(_mm256_i32gather_epi32::<1>(center, o2), low);
-            let less = _mm256_cmpgt_epi32(v2, v1);
-            *byte = _mm256_movemask_ps(_mm256_castsi256_ps(less)) as u8;
+            let mut bits = 0u8;
+            for k in 0..8 {
+                let i = 8 * j + k;
+                let v1 = *center.offset(o1[i] as isize);
+                let v2 = *center.offset(o2[i] as isize);
+                bits |= u8::from(v1 < v2) << k;
+            }
+            *byte = bits;
         }
         Descriptor(out)
     }
