@@ -342,22 +342,25 @@ mod avx2 {
         m
     }
 
-    /// `max_k min(d[k..k+9])` over the circular sequence `d`, by doubling windows.
+    /// `max_k min(d[k..k+9])` over the circular sequence `d` (indices mod 16), as OpenCV's
+    /// `cornerScore<16>` pairs the arcs: the arcs starting at an even `k` and at `k + 1`
+    /// share the 8 pixels `k + 1 ..= k + 8`, so their best is
+    /// `min(W8(k + 1), max(d[k], d[k + 9]))` with `W8(s) = min(d[s..s+8])`, and the eight
+    /// `W8` of odd `s` come from pairs, then quadruples, by doubling (48 min/max in all).
     #[inline]
     #[target_feature(enable = "avx2")]
     unsafe fn best_arc(d: &[__m256i; 16]) -> __m256i {
-        let mut m2 = [_mm256_setzero_si256(); 16];
-        for k in 0..16 {
-            m2[k] = _mm256_min_epu8(d[k], d[(k + 1) & 15]);
-        }
-        let mut m4 = [_mm256_setzero_si256(); 16];
-        for k in 0..16 {
-            m4[k] = _mm256_min_epu8(m2[k], m2[(k + 2) & 15]);
-        }
+        // m2[j] = min(d[s], d[s + 1]) for s = 2j + 1.
+        let m2: [__m256i; 8] =
+            std::array::from_fn(|j| _mm256_min_epu8(d[2 * j + 1], d[(2 * j + 2) & 15]));
+        // m4[j] = min(d[s..s+4]).
+        let m4: [__m256i; 8] = std::array::from_fn(|j| _mm256_min_epu8(m2[j], m2[(j + 1) & 7]));
         let mut best = _mm256_setzero_si256();
-        for k in 0..16 {
-            let m8 = _mm256_min_epu8(m4[k], m4[(k + 4) & 15]);
-            best = _mm256_max_epu8(best, _mm256_min_epu8(m8, d[(k + 8) & 15]));
+        for j in 0..8 {
+            // W8(2j + 1) against the pixels on either side, d[2j] and d[2j + 9].
+            let w8 = _mm256_min_epu8(m4[j], m4[(j + 2) & 7]);
+            let ends = _mm256_max_epu8(d[2 * j], d[(2 * j + 9) & 15]);
+            best = _mm256_max_epu8(best, _mm256_min_epu8(w8, ends));
         }
         best
     }
