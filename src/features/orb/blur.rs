@@ -151,12 +151,13 @@ mod avx2 {
     use crate::features::simd::Avx2FmaToken;
     use std::arch::x86_64::*;
 
-    /// The vector version of `blur_scalar`: 8 pixels per step, a ring of 7 row-filtered lines.
+    /// The vector version of `blur_scalar`: 8 pixels per step (32 in the column pass), a ring
+    /// of 7 row-filtered lines.
     ///
     /// # Safety
     /// `r` is non-empty and inside the interior of `dst`
     /// (`0 ≤ r.x0 < r.x1 ≤ dst.width()`, `0 ≤ r.y0 < r.y1 ≤ dst.height()`): the unchecked
-    /// 8-byte stores write the pixels of `r` only. The reads of `src` (the window plus the
+    /// 8- and 32-byte stores write the pixels of `r` only. The reads of `src` (the window plus the
     /// radius) go through checked slices, and the unchecked loads from `scratch` stay inside
     /// the lengths it is resized to here. (AVX2 and FMA are proven by the token.)
     #[target_feature(enable = "avx2,fma")]
@@ -219,19 +220,36 @@ mod avx2 {
             let yo = j - 2 * RADIUS;
             let line = |k: usize| scratch.lines.as_ptr().add(((yo + k) % 7) * padded);
             let out = dst.index(r.x0, r.y0 + yo as isize);
-            let mut x = 0;
-            // The last block overlaps the previous one when the width is not a multiple of 8
-            // (the overlapped pixels get the same values again); narrower windows are scalar.
-            while width >= 8 && x < width {
-                if x + 8 > width {
-                    x = width - 8;
-                }
+            let column = |x: usize| {
                 let v = |k: usize| _mm256_loadu_ps(line(k).add(x));
                 let mut acc = _mm256_mul_ps(gv[3], v(3));
                 acc = _mm256_fmadd_ps(gv[4], _mm256_add_ps(v(4), v(2)), acc);
                 acc = _mm256_fmadd_ps(gv[5], _mm256_add_ps(v(5), v(1)), acc);
                 acc = _mm256_fmadd_ps(gv[6], _mm256_add_ps(v(6), v(0)), acc);
-                let i = _mm256_cvtps_epi32(acc);
+                _mm256_cvtps_epi32(acc)
+            };
+            let mut x = 0;
+            // 32 pixels per step: four blocks of 8, packed with saturation (the clamp to
+            // 0..=255) and put back in order.
+            let order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+            while x + 32 <= width {
+                let ab = _mm256_packs_epi32(column(x), column(x + 8));
+                let cd = _mm256_packs_epi32(column(x + 16), column(x + 24));
+                let bytes = _mm256_permutevar8x32_epi32(_mm256_packus_epi16(ab, cd), order);
+                _mm256_storeu_si256(
+                    dst.data_mut().as_mut_ptr().add(out + x) as *mut __m256i,
+                    bytes,
+                );
+                x += 32;
+            }
+            // Then blocks of 8; the last overlaps the previous one when the width is not a
+            // multiple of 8 (the overlapped pixels get the same values again); narrower
+            // windows are scalar.
+            while width >= 8 && x < width {
+                if x + 8 > width {
+                    x = width - 8;
+                }
+                let i = column(x);
                 let w16 = _mm256_packs_epi32(i, i); // lanes 0-3 | 4-7 duplicated per half
                 let b8 = _mm256_packus_epi16(w16, w16);
                 let lo = _mm256_castsi256_si128(b8);
