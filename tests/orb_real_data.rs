@@ -104,8 +104,16 @@ fn features_hash(extractor: &OrbExtractor, frames: &[std::path::PathBuf]) -> u64
 fn features_on_drive_frames_are_bit_identical_to_the_recorded_ones() {
     let frames = common::drive_frames();
     let cases = [
-        ("orbslam_defaults", OrbParams::orbslam_defaults(), 0x4d31_aece_20b4_8dba),
-        ("opencv_defaults", OrbParams::opencv_defaults(), 0x4c80_8eab_c375_4436),
+        (
+            "orbslam_defaults",
+            OrbParams::orbslam_defaults(),
+            0x4d31_aece_20b4_8dba,
+        ),
+        (
+            "opencv_defaults",
+            OrbParams::opencv_defaults(),
+            0x4c80_8eab_c375_4436,
+        ),
         (
             "opencv_defaults 1000",
             OrbParams::opencv_defaults().with_n_features(1000),
