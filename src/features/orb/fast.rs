@@ -52,7 +52,8 @@ pub(crate) struct Corner {
 }
 
 /// Per-pixel scores of one level: `score` at corners, 0 elsewhere. Kept zeroed between uses:
-/// [`ScoreMap::clear`] resets only the entries a detection wrote.
+/// [`ScoreMap::clear`] resets only the entries a detection wrote (or the user zeroes the rows
+/// it detected in, as the ORB-SLAM selection does row by row).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct ScoreMap {
     /// Row length.
@@ -111,18 +112,20 @@ fn arc_strength(plane: &Plane, i: usize) -> u8 {
 
 /// Runs FAST over the pixels `x0..x1 × y0..y1` of `plane` (which must keep the circle inside
 /// the plane buffer: a 3-pixel margin or interior): every pixel with `M > threshold` gets its
-/// score written to `map` (level-sized, zero) and is appended to `corners` in row-major order.
-/// With `avx2`, rows of at least 32 pixels whose circles (and the vector loads' overhang)
+/// score written to `map` (level-sized, zero) and, when `corners` is given, is appended to it
+/// in row-major order (after clearing it). With `avx2`, rows of at least 32 pixels whose circles (and the vector loads' overhang)
 /// lie in the buffer take the vector path, the others the scalar one (same corners).
 pub(crate) fn detect(
     plane: &Plane,
     (x0, y0, x1, y1): (usize, usize, usize, usize),
     threshold: u8,
     map: &mut ScoreMap,
-    corners: &mut Vec<Corner>,
+    mut corners: Option<&mut Vec<Corner>>,
     avx2: Option<Avx2Token>,
 ) {
-    corners.clear();
+    if let Some(list) = corners.as_deref_mut() {
+        list.clear();
+    }
     if x0 >= x1 || y0 >= y1 {
         return;
     }
@@ -133,13 +136,24 @@ pub(crate) fn detect(
             // One check per row (hundreds of pixels).
             if x1 - x0 >= 32 && plane.holds(x0, y, 3, 3, x1 - x0 + 2, 3) {
                 // SAFETY: `token` proves AVX2, and the check just made is `avx2::row`'s bound.
-                unsafe { avx2::row(token, plane, y, x0, x1, threshold, map, corners) };
+                unsafe {
+                    avx2::row(
+                        token,
+                        plane,
+                        y,
+                        x0,
+                        x1,
+                        threshold,
+                        map,
+                        corners.as_deref_mut(),
+                    )
+                };
                 continue;
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
         let _ = avx2;
-        row_scalar(plane, y, x0, x1, threshold, map, corners);
+        row_scalar(plane, y, x0, x1, threshold, map, corners.as_deref_mut());
     }
 }
 
@@ -150,7 +164,7 @@ fn row_scalar(
     x1: usize,
     threshold: u8,
     map: &mut ScoreMap,
-    corners: &mut Vec<Corner>,
+    mut corners: Option<&mut Vec<Corner>>,
 ) {
     let stride = plane.stride() as isize;
     let compass = [3 * stride, 3, -3 * stride, -3];
@@ -171,11 +185,13 @@ fn row_scalar(
         let m = arc_strength(plane, i);
         if m > threshold {
             map.data[y * map.width + x] = m - 1;
-            corners.push(Corner {
-                x: x as u32,
-                y: y as u32,
-                score: m - 1,
-            });
+            if let Some(list) = corners.as_deref_mut() {
+                list.push(Corner {
+                    x: x as u32,
+                    y: y as u32,
+                    score: m - 1,
+                });
+            }
         }
     }
 }
@@ -228,7 +244,7 @@ mod avx2 {
         x1: usize,
         threshold: u8,
         map: &mut ScoreMap,
-        corners: &mut Vec<Corner>,
+        mut corners: Option<&mut Vec<Corner>>,
     ) {
         debug_assert!(x1 - x0 >= 32);
         let stride = plane.stride() as isize;
@@ -237,6 +253,7 @@ mod avx2 {
         let flip = _mm256_set1_epi8(i8::MIN);
         let t = _mm256_set1_epi8(threshold as i8);
         let t_signed = _mm256_xor_si256(t, flip);
+        let one = _mm256_set1_epi8(1);
         let mut x = x0;
         let mut skip = 0u32; // lanes of the current block already handled
         loop {
@@ -282,7 +299,22 @@ mod avx2 {
                 let m = strength(p, &offsets, v, pass_bright != 0, pass_dark != 0);
                 let corner = _mm256_cmpgt_epi8(_mm256_xor_si256(m, flip), t_signed);
                 let mut bits = _mm256_movemask_epi8(corner) as u32 & pass;
-                if bits != 0 {
+                if bits != 0 && corners.is_none() {
+                    // Map only: OR the block's scores into the map in one store. `corner` is
+                    // exact in every lane (a lane that fails a polarity's pre-test has that
+                    // polarity's `M ≤ t`), the lanes already done get their own scores again,
+                    // and the others hold 0 (the map is zero outside corners).
+                    let at = y * map.width + x;
+                    let slot = &mut map.data[at..at + 32];
+                    let scores = _mm256_and_si256(_mm256_sub_epi8(m, one), corner);
+                    let old = _mm256_loadu_si256(slot.as_ptr() as *const __m256i);
+                    _mm256_storeu_si256(
+                        slot.as_mut_ptr() as *mut __m256i,
+                        _mm256_or_si256(old, scores),
+                    );
+                    bits = 0;
+                }
+                if let (true, Some(list)) = (bits != 0, corners.as_deref_mut()) {
                     let mut lanes = [0u8; 32];
                     _mm256_storeu_si256(lanes.as_mut_ptr() as *mut __m256i, m);
                     while bits != 0 {
@@ -290,7 +322,7 @@ mod avx2 {
                         bits &= bits - 1;
                         let score = lanes[k] - 1;
                         map.data[y * map.width + x + k] = score;
-                        corners.push(Corner {
+                        list.push(Corner {
                             x: (x + k) as u32,
                             y: y as u32,
                             score,
@@ -443,7 +475,7 @@ mod tests {
             (3, 3, w - 3, h - 3),
             20,
             &mut map,
-            &mut corners,
+            Some(&mut corners),
             Avx2Token::detect(),
         );
         let mut kept = Vec::new();
@@ -471,7 +503,7 @@ mod tests {
             (3, 3, 61, 61),
             0,
             &mut map,
-            &mut corners,
+            Some(&mut corners),
             Avx2Token::detect(),
         );
         assert!(corners.is_empty());
@@ -491,7 +523,7 @@ mod tests {
                 (3, 3, w - 3, h - 3),
                 t,
                 &mut map,
-                &mut corners,
+                Some(&mut corners),
                 Avx2Token::detect(),
             );
             let mut expected = Vec::new();
@@ -520,7 +552,7 @@ mod tests {
                 map_b.reset(w, h);
                 let mut b = Vec::new();
                 for y in 3..h - 3 {
-                    row_scalar(&p, y, x0, x1, t, &mut map_b, &mut b);
+                    row_scalar(&p, y, x0, x1, t, &mut map_b, Some(&mut b));
                 }
                 #[cfg(target_arch = "x86_64")]
                 if let Some(token) = Avx2Token::detect() {
@@ -531,13 +563,18 @@ mod tests {
                     let mut map_a = ScoreMap::default();
                     map_a.reset(w, h);
                     let mut a = Vec::new();
+                    let mut map_c = ScoreMap::default();
+                    map_c.reset(w, h);
                     for y in 3..h - 3 {
                         assert!(p.holds(x0, y, 3, 3, x1 - x0 + 2, 3));
                         // SAFETY: `token` proves AVX2; the bound was just checked.
-                        unsafe { avx2::row(token, &p, y, x0, x1, t, &mut map_a, &mut a) };
+                        unsafe { avx2::row(token, &p, y, x0, x1, t, &mut map_a, Some(&mut a)) };
+                        // SAFETY: as above.
+                        unsafe { avx2::row(token, &p, y, x0, x1, t, &mut map_c, None) };
                     }
                     assert_eq!(a, b, "{name} {x0}..{x1} t={t}");
                     assert_eq!(map_a.data, map_b.data, "{name}");
+                    assert_eq!(map_c.data, map_b.data, "{name} map only");
                 }
             }
         }

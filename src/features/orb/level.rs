@@ -50,7 +50,7 @@ pub(crate) struct LevelKeypoint {
 pub(crate) struct LevelScratch {
     /// FAST scores of the level (zero between uses).
     pub(super) map: ScoreMap,
-    /// FAST corners, row-major.
+    /// OpenCV mode: the FAST corners, row-major.
     pub(super) corners: Vec<Corner>,
     /// OpenCV mode: the corners that survive suppression and the border filter.
     pub(super) kept: Vec<Corner>,

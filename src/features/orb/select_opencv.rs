@@ -32,7 +32,14 @@ pub(crate) fn select(
         (h - e + 1).min(h - 3),
     );
     ls.map.reset(w, h);
-    fast::detect(plane, region, threshold, &mut ls.map, &mut ls.corners, avx2);
+    fast::detect(
+        plane,
+        region,
+        threshold,
+        &mut ls.map,
+        Some(&mut ls.corners),
+        avx2,
+    );
     fast::nonmax_suppression(&ls.map, &ls.corners, &mut ls.kept);
     ls.map.clear(&ls.corners);
     let inside = |c: &Corner| {

@@ -61,14 +61,7 @@ pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &
     let h_cell = (ext_y / n_rows as f32).ceil() as usize;
 
     ls.map.reset(w, h);
-    fast::detect(
-        plane,
-        (e, e, w - e, h - e),
-        min,
-        &mut ls.map,
-        &mut ls.corners,
-        avx2,
-    );
+    fast::detect(plane, (e, e, w - e, h - e), min, &mut ls.map, None, avx2);
     // Non-maximum suppression inside each cell (neighbours across a cell edge do not
     // count, as FAST ran on each cell separately), then per cell: the corners at the
     // initial threshold, or all of them when there are none.
@@ -101,8 +94,12 @@ pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &
     ls.bits.clear();
     ls.bits.resize((w - 2 * e).div_ceil(64), 0);
     ls.cells.clear();
-    let d = &ls.map.data;
     for y in e..h - e {
+        // Row y − 2 is no longer needed: zero it (the map is kept zero between uses).
+        if y >= e + 2 {
+            ls.map.data[(y - 2) * w + e..(y - 1) * w - e].fill(0);
+        }
+        let d = &ls.map.data;
         let (i, fy) = ls.row_cells[y];
         // A neighbour row in the next cell counts as zeros.
         let up = if fy & 1 != 0 {
@@ -152,7 +149,9 @@ pub(crate) fn select(level: LevelInput<'_>, ini: u8, min: u8, cell: usize, ls: &
             }
         }
     }
-    ls.map.clear(&ls.corners);
+    for y in (e..h - e).skip((h - 2 * e).saturating_sub(2)) {
+        ls.map.data[y * w + e..(y + 1) * w - e].fill(0);
+    }
     // Group by cell (a counting sort keeps the row-major order within each cell).
     for id in 0..n_cells {
         ls.cell_start[id + 1] += ls.cell_start[id];
