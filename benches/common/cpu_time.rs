@@ -2,6 +2,8 @@
 //! for single-threaded benches on a shared machine: unlike wall time it does not count the
 //! time the thread waits for a core while other processes run (it still includes kernel time
 //! spent on the thread's behalf, e.g. in `read`, and the cache effects of neighbours).
+//! [`ProcessCpuTime`] is the same for work spread over a thread pool: the CPU time of all the
+//! process's threads (`CLOCK_PROCESS_CPUTIME_ID`).
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::Throughput;
@@ -9,16 +11,28 @@ use criterion::Throughput;
 /// Thread CPU time in nanoseconds.
 pub struct ThreadCpuTime;
 
-/// The calling thread's CPU time in nanoseconds.
-pub fn now_ns() -> u64 {
+/// Process CPU time (all threads) in nanoseconds.
+pub struct ProcessCpuTime;
+
+fn clock_ns(clock: libc::clockid_t) -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: `ts` is a valid out-pointer; the clock id is a constant the kernel knows.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime({clock}) failed");
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// The calling thread's CPU time in nanoseconds.
+pub fn now_ns() -> u64 {
+    clock_ns(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+/// The process's CPU time (all its threads) in nanoseconds.
+pub fn process_ns() -> u64 {
+    clock_ns(libc::CLOCK_PROCESS_CPUTIME_ID)
 }
 
 impl Measurement for ThreadCpuTime {
@@ -29,6 +43,29 @@ impl Measurement for ThreadCpuTime {
     }
     fn end(&self, start: u64) -> u64 {
         now_ns() - start
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuFormatter
+    }
+}
+
+impl Measurement for ProcessCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        process_ns()
+    }
+    fn end(&self, start: u64) -> u64 {
+        process_ns() - start
     }
     fn add(&self, a: &u64, b: &u64) -> u64 {
         a + b

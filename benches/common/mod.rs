@@ -12,6 +12,7 @@
 //! nothing, so that `cargo test --all-targets` (which runs each bench once) still passes.
 #![allow(dead_code)]
 
+pub mod bootstrap;
 pub mod cpu_time;
 pub mod native_drive;
 pub mod scale;
