@@ -9,6 +9,12 @@
 //! into a `u64` whose eight bytes are its eight bits, and these are added into one `u64` per
 //! descriptor byte, so 32 additions count all 256 bits; the packed 8-bit lanes are flushed into
 //! `u32` counters every 255 descriptors, before they can overflow.
+//!
+//! Descriptors can also be removed (the incremental update of k-majority's Lloyd iterations,
+//! where only the descriptors that changed cluster move between the counts of two clusters):
+//! removals go into a second set of packed lanes, flushed together with the first, so each
+//! counter becomes `count + added − removed`, exact integer arithmetic that never underflows
+//! as long as only added descriptors are removed.
 
 use crate::features::Descriptor;
 
@@ -36,9 +42,11 @@ pub(crate) struct BitCounts {
     counts: [u32; 256],
     /// Packed 8-bit partial counts, one `u64` per descriptor byte.
     lanes: [u64; 32],
-    /// Descriptors added into `lanes` since the last flush.
+    /// Packed 8-bit partial counts of removed descriptors.
+    removed: [u64; 32],
+    /// Descriptors added into `lanes` or `removed` since the last flush (the larger).
     pending: u32,
-    /// Descriptors added in all.
+    /// Descriptors in the set (added minus removed).
     n: u32,
 }
 
@@ -47,6 +55,7 @@ impl Default for BitCounts {
         Self {
             counts: [0; 256],
             lanes: [0; 32],
+            removed: [0; 32],
             pending: 0,
             n: 0,
         }
@@ -67,13 +76,28 @@ impl BitCounts {
         }
     }
 
+    /// Removes one descriptor, which must have been added (module docs).
+    #[inline]
+    pub(crate) fn remove(&mut self, d: &Descriptor) {
+        for (lane, &byte) in self.removed.iter_mut().zip(d.0.iter()) {
+            *lane += SPREAD[byte as usize];
+        }
+        self.pending += 1;
+        self.n -= 1;
+        if self.pending == 255 {
+            self.flush();
+        }
+    }
+
     fn flush(&mut self) {
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
-            let bytes = lane.to_le_bytes();
-            for (j, &c) in bytes.iter().enumerate() {
-                self.counts[8 * i + j] += c as u32;
+        for (i, (lane, removed)) in self.lanes.iter_mut().zip(&mut self.removed).enumerate() {
+            let (add, sub) = (lane.to_le_bytes(), removed.to_le_bytes());
+            for j in 0..8 {
+                let c = &mut self.counts[8 * i + j];
+                *c = *c + add[j] as u32 - sub[j] as u32;
             }
             *lane = 0;
+            *removed = 0;
         }
         self.pending = 0;
     }
@@ -90,8 +114,15 @@ impl BitCounts {
         self.n += other.n;
     }
 
-    /// Number of descriptors added.
+    /// The per-bit counts (for tests).
     #[cfg(test)]
+    pub(crate) fn totals(&self) -> [u32; 256] {
+        let mut c = self.clone();
+        c.flush();
+        c.counts
+    }
+
+    /// Number of descriptors in the set.
     pub(crate) fn len(&self) -> u32 {
         self.n
     }
@@ -168,5 +199,26 @@ mod tests {
         a.merge(&b);
         assert_eq!(a.len(), 1000);
         assert_eq!(a.majority(), naive_majority(&ds));
+        // Removals, one by one across flushes, give the counts of what is left.
+        let mut c = all.clone();
+        ds[..600].iter().for_each(|d| c.remove(d));
+        assert_eq!(c.len(), 400);
+        assert_eq!(c.majority(), naive_majority(&ds[600..]));
+        // Interleaved adds and removes (the pending lanes hold both).
+        let mut f = BitCounts::default();
+        for (i, d) in ds.iter().enumerate() {
+            f.add(d);
+            if i % 3 == 2 {
+                f.remove(&ds[i - 1]);
+            }
+        }
+        let left: Vec<Descriptor> = ds
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i % 3 != 1)
+            .map(|(_, d)| *d)
+            .collect();
+        assert_eq!(f.len() as usize, left.len());
+        assert_eq!(f.majority(), naive_majority(&left));
     }
 }

@@ -28,6 +28,7 @@
 use rayon::prelude::*;
 
 use super::centroid::BitCounts;
+use super::hamerly::{assign_exact, reassign, Members};
 use crate::features::hamming::{with_kernel, Kernel};
 #[cfg(test)]
 use crate::features::hamming::{Nearest, Scalar};
@@ -67,7 +68,103 @@ pub(crate) fn k_majority(
 ) -> Clusters {
     debug_assert!(descs.len() > k && k >= 1);
     let parallel = descs.len() >= PARALLEL_MIN;
-    let mut centroids = seed_d2(descs, k, seed, parallel);
+    lloyd(descs, seed_d2(descs, k, seed, parallel), max_iterations)
+}
+
+/// Steps 2–4 of the module docs from the centres `centroids`, with Hamerly's bounds and
+/// incremental counts ([`hamerly`](super::hamerly)).
+fn lloyd(descs: &[Descriptor], mut centroids: Vec<Descriptor>, max_iterations: u32) -> Clusters {
+    let parallel = descs.len() >= PARALLEL_MIN;
+    let mut assignment = vec![u32::MAX; descs.len()];
+    let mut bounds = vec![[0u16; 2]; descs.len()];
+    assign_exact(descs, &centroids, &mut assignment, &mut bounds, parallel);
+    let mut sizes = cluster_sizes(&assignment, centroids.len());
+    let mut repaired = repair(descs, &mut centroids, &mut assignment, &mut sizes);
+    let mut counts = count_members(descs, &assignment, centroids.len(), parallel);
+    let mut dirty = vec![true; centroids.len()];
+    // Whether `bounds` hold for `centroids` (a repair moves descriptors without them).
+    let mut bounded = !repaired;
+    let mut moved = vec![0u32; centroids.len()];
+    for _ in 0..max_iterations {
+        // Update: only the clusters whose members changed can have a new majority.
+        for (c, centre) in centroids.iter_mut().enumerate() {
+            moved[c] = 0;
+            if std::mem::take(&mut dirty[c]) {
+                let next = counts[c].majority();
+                moved[c] = centre.hamming(&next);
+                *centre = next;
+            }
+        }
+        let changed = if bounded {
+            reassign(
+                descs,
+                &centroids,
+                &moved,
+                Members {
+                    assignment: &mut assignment,
+                    bounds: &mut bounds,
+                    counts: &mut counts,
+                    dirty: &mut dirty,
+                },
+                parallel,
+            )
+        } else {
+            let changed = assign_exact(descs, &centroids, &mut assignment, &mut bounds, parallel);
+            counts = count_members(descs, &assignment, centroids.len(), parallel);
+            dirty.iter_mut().for_each(|d| *d = true);
+            bounded = true;
+            changed
+        };
+        sizes.clear();
+        sizes.extend(counts.iter().map(BitCounts::len));
+        let repaired_now = repair(descs, &mut centroids, &mut assignment, &mut sizes);
+        if repaired_now {
+            counts = count_members(descs, &assignment, centroids.len(), parallel);
+            dirty = vec![true; centroids.len()];
+            moved = vec![0; centroids.len()];
+            bounded = false;
+        }
+        repaired = repaired_now;
+        if changed == 0 && !repaired_now {
+            break;
+        }
+    }
+    if repaired {
+        // Stopped at the cap right after a repair: make the assignment nearest-consistent
+        // with the centres again and drop clusters this empties.
+        assign(descs, &centroids, &mut assignment, parallel);
+        sizes = cluster_sizes(&assignment, centroids.len());
+        remove_empty(&mut centroids, &mut assignment, &mut sizes);
+    }
+    Clusters {
+        centroids,
+        assignment,
+        sizes,
+    }
+}
+
+/// The plain k-majority (before Hamerly's bounds and the incremental counts): every
+/// iteration recomputes all distances and recounts every cluster. The reference the fast path
+/// is tested against.
+#[cfg(test)]
+pub(crate) fn k_majority_reference(
+    descs: &[Descriptor],
+    k: usize,
+    max_iterations: u32,
+    seed: u64,
+) -> Clusters {
+    let parallel = descs.len() >= PARALLEL_MIN;
+    lloyd_reference(descs, seed_d2(descs, k, seed, parallel), max_iterations)
+}
+
+/// [`lloyd`] as it was: all distances and a full recount at every iteration.
+#[cfg(test)]
+fn lloyd_reference(
+    descs: &[Descriptor],
+    mut centroids: Vec<Descriptor>,
+    max_iterations: u32,
+) -> Clusters {
+    let parallel = descs.len() >= PARALLEL_MIN;
     let mut assignment = vec![u32::MAX; descs.len()];
     assign(descs, &centroids, &mut assignment, parallel);
     let mut sizes = cluster_sizes(&assignment, centroids.len());
@@ -83,8 +180,6 @@ pub(crate) fn k_majority(
         }
     }
     if repaired {
-        // Stopped at the cap right after a repair: make the assignment nearest-consistent
-        // with the centres again and drop clusters this empties.
         assign(descs, &centroids, &mut assignment, parallel);
         sizes = cluster_sizes(&assignment, centroids.len());
         remove_empty(&mut centroids, &mut assignment, &mut sizes);
@@ -196,13 +291,13 @@ fn cluster_sizes(assignment: &[u32], k: usize) -> Vec<u32> {
     sizes
 }
 
-/// Bitwise-majority centre of every cluster (none may be empty).
-fn majority_centroids(
+/// Bit counts of every cluster's members.
+fn count_members(
     descs: &[Descriptor],
     assignment: &[u32],
     k: usize,
     parallel: bool,
-) -> Vec<Descriptor> {
+) -> Vec<BitCounts> {
     let work = |(a, d): (&[u32], &[Descriptor])| -> Vec<BitCounts> {
         let mut counts = vec![BitCounts::default(); k];
         for (&c, x) in a.iter().zip(d) {
@@ -210,7 +305,7 @@ fn majority_centroids(
         }
         counts
     };
-    let counts = if parallel {
+    if parallel {
         assignment
             .par_chunks(CHUNK)
             .zip(descs.par_chunks(CHUNK))
@@ -219,11 +314,24 @@ fn majority_centroids(
                 a.iter_mut().zip(&b).for_each(|(x, y)| x.merge(y));
                 a
             })
-            .unwrap_or_default()
+            .unwrap_or_else(|| vec![BitCounts::default(); k])
     } else {
         work((assignment, descs))
-    };
-    counts.iter().map(BitCounts::majority).collect()
+    }
+}
+
+/// Bitwise-majority centre of every cluster (none may be empty).
+#[cfg(test)]
+fn majority_centroids(
+    descs: &[Descriptor],
+    assignment: &[u32],
+    k: usize,
+    parallel: bool,
+) -> Vec<Descriptor> {
+    count_members(descs, assignment, k, parallel)
+        .iter()
+        .map(BitCounts::majority)
+        .collect()
 }
 
 /// Re-seeds empty clusters (module docs, step 3); returns whether anything changed.
@@ -393,5 +501,107 @@ mod tests {
             majority_centroids(&descs, &a1, seq.len(), true),
             majority_centroids(&descs, &a1, seq.len(), false)
         );
+    }
+
+    /// Random descriptors around `groups` centres, bits flipped with probability 2^-`noise`
+    /// (`noise` 0: uniform bits; `mask` limits the bytes, so duplicates and ties are common).
+    fn clustered(n: usize, groups: usize, noise: u32, mask: u8, seed: u64) -> Vec<Descriptor> {
+        let mut s = seed;
+        let mut next = || {
+            s = crate::vocabulary::rng::mix64(s.wrapping_add(0x9E37_79B9_7F4A_7C15));
+            s
+        };
+        let centres: Vec<[u64; 4]> = (0..groups)
+            .map(|_| [next(), next(), next(), next()])
+            .collect();
+        (0..n)
+            .map(|_| {
+                let g = (next() % groups as u64) as usize;
+                let mut w = centres[g];
+                for x in &mut w {
+                    let mut flip = u64::MAX;
+                    for _ in 0..noise {
+                        flip &= next();
+                    }
+                    *x ^= if noise == 0 { next() } else { flip };
+                }
+                let mut bytes: [u8; 32] = bytemuck::cast(w);
+                bytes.iter_mut().for_each(|b| *b &= mask);
+                Descriptor(bytes)
+            })
+            .collect()
+    }
+
+    /// The fast path (bounds, incremental counts) gives exactly the reference's clusters.
+    #[test]
+    fn fast_path_equals_the_reference() {
+        let mut cases = 0;
+        for (n, groups, noise, mask) in [
+            (50, 3, 3, 0xff),
+            (300, 12, 4, 0xff),
+            (1000, 5, 2, 0xff),
+            (1000, 40, 0, 0xff),
+            (800, 6, 3, 0x01),
+            (600, 4, 1, 0x03),
+            (2000, 30, 5, 0xff),
+            (PARALLEL_MIN + 3000, 25, 4, 0xff),
+            (PARALLEL_MIN + 777, 9, 2, 0x11),
+        ] {
+            let descs = clustered(n, groups, noise, mask, n as u64 ^ mask as u64);
+            for (k, cap, seed) in [(10, 25, 0), (4, 3, 7), (2, 1, 9), (16, 50, 3)] {
+                if n <= k {
+                    continue;
+                }
+                let fast = k_majority(&descs, k, cap, seed);
+                let reference = k_majority_reference(&descs, k, cap, seed);
+                assert_eq!(fast.centroids, reference.centroids, "n {n} k {k} cap {cap}");
+                assert_eq!(
+                    fast.assignment, reference.assignment,
+                    "n {n} k {k} cap {cap}"
+                );
+                assert_eq!(fast.sizes, reference.sizes, "n {n} k {k} cap {cap}");
+                check_consistent(&descs, &fast);
+                cases += 1;
+            }
+        }
+        assert!(cases >= 30);
+    }
+
+    /// The same on inputs with many duplicates, and from starting centres that need repairs
+    /// (duplicated centres leave clusters empty), with caps as low as 1 (a repair on the last
+    /// iteration).
+    #[test]
+    fn fast_path_equals_the_reference_with_repairs() {
+        for seed in 0..40u64 {
+            let mut descs = clustered(120 + seed as usize * 7, 3, 6, 0xff, seed);
+            // A block of duplicates and a few far outliers.
+            let dup = descs[0];
+            descs.extend(std::iter::repeat_n(dup, 40 + seed as usize));
+            descs.extend(clustered(3, 3, 0, 0xff, seed + 1000));
+            for (k, cap) in [(8, 25), (12, 1), (12, 2), (5, 4)] {
+                let fast = k_majority(&descs, k, cap, seed);
+                let reference = k_majority_reference(&descs, k, cap, seed);
+                assert_eq!(fast.centroids, reference.centroids, "seed {seed} k {k}");
+                assert_eq!(fast.assignment, reference.assignment, "seed {seed} k {k}");
+                assert_eq!(fast.sizes, reference.sizes, "seed {seed} k {k}");
+                // From duplicated and far-off centres: empty clusters at the first
+                // assignment, so repairs are certain.
+                let mut start: Vec<Descriptor> = descs[..k / 2].to_vec();
+                start.extend_from_within(..);
+                start.push(Descriptor([0xaa; 32]));
+                let before = start.clone();
+                let (mut a, mut sizes) = (vec![0u32; descs.len()], Vec::new());
+                assign(&descs, &start, &mut a, false);
+                sizes.extend(cluster_sizes(&a, start.len()));
+                let mut probe = start.clone();
+                assert!(repair(&descs, &mut probe, &mut a, &mut sizes));
+                let fast = lloyd(&descs, start.clone(), cap);
+                let reference = lloyd_reference(&descs, before, cap);
+                assert_eq!(fast.centroids, reference.centroids, "seed {seed} k {k}");
+                assert_eq!(fast.assignment, reference.assignment, "seed {seed} k {k}");
+                assert_eq!(fast.sizes, reference.sizes, "seed {seed} k {k}");
+                check_consistent(&descs, &fast);
+            }
+        }
     }
 }

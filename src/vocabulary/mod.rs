@@ -37,6 +37,7 @@
 //! ```
 
 pub(crate) mod centroid;
+pub(crate) mod hamerly;
 pub mod io;
 pub(crate) mod kmeans;
 pub(crate) mod rng;
