@@ -110,7 +110,11 @@ fn one_shot(images: &[Vec<Descriptor>], pool: &rayon::ThreadPool) {
         images.len(),
         gb(input_rss),
         gb(hwm_train),
-        if reset { "" } else { " (VmHWM not reset: process peak)" },
+        if reset {
+            ""
+        } else {
+            " (VmHWM not reset: process peak)"
+        },
         gb(over),
         gb(peak),
         voc.node_count(),

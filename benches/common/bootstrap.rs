@@ -52,7 +52,10 @@ impl SplitMix64 {
 /// `n` bootstrapped descriptors from `frames` (module docs), in images of [`IMAGE_SIZE`].
 pub fn bootstrap_from(frames: &[Vec<Descriptor>], n: usize, seed: u64) -> Vec<Vec<Descriptor>> {
     let frames: Vec<&Vec<Descriptor>> = frames.iter().filter(|f| !f.is_empty()).collect();
-    assert!(!frames.is_empty(), "no source descriptors to bootstrap from");
+    assert!(
+        !frames.is_empty(),
+        "no source descriptors to bootstrap from"
+    );
     let images = n.div_ceil(IMAGE_SIZE);
     (0..images)
         .into_par_iter()

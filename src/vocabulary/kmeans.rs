@@ -12,13 +12,20 @@
 //!    the result is exact integer arithmetic, independent of thread count. When every D² is
 //!    zero (fewer than k distinct descriptors) seeding stops with fewer centres.
 //! 2. **Assignment**: each descriptor goes to the centre at minimum Hamming distance, the
-//!    first centre winning ties (strict `<`, as DBoW2 and as the tree is traversed).
+//!    first centre winning ties (strict `<`, as DBoW2 and as the tree is traversed). After
+//!    the first assignment this is computed with Hamerly's bounds (Hamerly 2010, after Elkan
+//!    2003; see [`hamerly`](super::hamerly)), which skip the distances that cannot change a
+//!    descriptor's cluster and give exactly the same assignment, ties included.
 //! 3. **Repair**: a cluster left empty is re-seeded with the descriptor farthest from its
 //!    centre in the largest cluster (largest first, lowest index on ties; a cluster whose
 //!    members all equal its centre is passed over). When no cluster has such a member the
 //!    empty cluster is removed. (DBoW2 crashes on an empty cluster, DBoW2 PR #14.)
 //! 4. **Update**: each centre becomes the bitwise majority of its members
-//!    ([`BitCounts::majority`]), then back to 2.
+//!    ([`BitCounts::majority`]), then back to 2. The members' bit counts are kept from one
+//!    iteration to the next: a descriptor that changes cluster is removed from the old
+//!    cluster's counts and added to the new one's, and only clusters whose members changed
+//!    get a new majority (the counts are exact integers, so this is the same centre as a
+//!    recount; after a repair everything is recounted).
 //!
 //! The loop stops when an assignment leaves every descriptor where it was and no repair was
 //! needed (DBoW2's test), or after `max_iterations` updates. The returned assignment is always

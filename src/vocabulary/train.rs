@@ -15,9 +15,11 @@
 //!
 //! The children of a node are ordered as their clusters, and node ids are then assigned in
 //! DBoW2's order (all children of a node consecutively, subtrees depth first), leaves
-//! numbered as words in node order. Descriptors are partitioned in place (stable counting
-//! sort) as the tree grows, so a subtree works on one contiguous slice; big nodes are
-//! clustered with data parallelism and sibling subtrees grow in parallel (rayon). Every
+//! numbered as words in node order. Training works on one copy of the descriptors,
+//! partitioned in place as the tree grows (a stable counting sort, from the caller's images at
+//! the root and from a temporary copy of the node below it), so a subtree works on one
+//! contiguous slice; big nodes are clustered with data parallelism and sibling subtrees grow
+//! in parallel (rayon). Every
 //! reduction is an integer sum and every random draw comes from the node's own generator, so
 //! the result is identical for a seed whatever the number of threads.
 //!
@@ -103,11 +105,35 @@ struct Ctx<'a> {
 /// Subtrees at least this large grow in parallel with their siblings.
 const PARALLEL_SUBTREE: usize = 512;
 
+/// Stable counting sort by cluster: writes the descriptors of `source` (in order, one per
+/// entry of `assignment`) into `dst`, cluster after cluster, each cluster's members in their
+/// order in `source`.
+fn scatter<'a>(
+    source: impl Iterator<Item = &'a Descriptor>,
+    assignment: &[u32],
+    sizes: &[u32],
+    dst: &mut [Descriptor],
+) {
+    let mut cursor = Vec::with_capacity(sizes.len());
+    let mut acc = 0usize;
+    for &s in sizes {
+        cursor.push(acc);
+        acc += s as usize;
+    }
+    for (d, &a) in source.zip(assignment) {
+        dst[cursor[a as usize]] = *d;
+        cursor[a as usize] += 1;
+    }
+}
+
 /// Clusters `descs` (≥ 1 of them) held by a node at depth `level - 1` and returns its
-/// children, grown recursively. `scratch` has the length of `descs` and is clobbered.
+/// children, grown recursively. `descs` is reordered: the members of each child become
+/// contiguous. `source`, when given, holds the same descriptors in the same order (the
+/// caller's images, for the root): the partition then reads from it and needs no temporary
+/// copy of `descs`.
 fn grow(
     descs: &mut [Descriptor],
-    scratch: &mut [Descriptor],
+    source: Option<&[Vec<Descriptor>]>,
     level: u32,
     seed: u64,
     ctx: &Ctx,
@@ -123,38 +149,35 @@ fn grow(
             .collect();
     }
     let clusters = k_majority(descs, ctx.k, ctx.max_iterations, seed);
-    // Stable counting sort of the descriptors by cluster into `scratch`.
-    let mut offsets = Vec::with_capacity(clusters.sizes.len() + 1);
-    let mut acc = 0usize;
-    for &s in &clusters.sizes {
-        offsets.push(acc);
-        acc += s as usize;
+    match source {
+        Some(images) => scatter(
+            images.iter().flatten(),
+            &clusters.assignment,
+            &clusters.sizes,
+            descs,
+        ),
+        None => {
+            // Only this partition's copy is alive at a time on a thread (it holds no rayon
+            // join point), so the temporaries never add up to the whole training set.
+            let copy = descs.to_vec();
+            scatter(copy.iter(), &clusters.assignment, &clusters.sizes, descs);
+        }
     }
-    offsets.push(acc);
-    let mut cursor = offsets.clone();
-    for (d, &a) in descs.iter().zip(&clusters.assignment) {
-        scratch[cursor[a as usize]] = *d;
-        cursor[a as usize] += 1;
+    let super::kmeans::Clusters {
+        centroids, sizes, ..
+    } = clusters;
+    // Cut the buffer into per-cluster slices.
+    let mut parts = Vec::with_capacity(sizes.len());
+    let mut rest = descs;
+    for (i, &s) in sizes.iter().enumerate() {
+        let (m, r) = rest.split_at_mut(s as usize);
+        rest = r;
+        parts.push((i, centroids[i], m));
     }
-    // Cut both buffers into per-cluster slices.
-    let mut parts = Vec::with_capacity(clusters.sizes.len());
-    let (mut rest_members, mut rest_scratch) = (scratch, descs);
-    for (i, &s) in clusters.sizes.iter().enumerate() {
-        let (m, rm) = rest_members.split_at_mut(s as usize);
-        let (sc, rs) = rest_scratch.split_at_mut(s as usize);
-        rest_members = rm;
-        rest_scratch = rs;
-        parts.push((i, clusters.centroids[i], m, sc));
-    }
-    let child = |(i, centre, members, scratch): (
-        usize,
-        Descriptor,
-        &mut [Descriptor],
-        &mut [Descriptor],
-    )| {
+    let child = |(i, centre, members): (usize, Descriptor, &mut [Descriptor])| {
         let identical = members.len() > ctx.k && members.iter().all(|d| *d == members[0]);
         let children = if members.len() > 1 && level < ctx.depth && !identical {
-            grow(members, scratch, level + 1, child_seed(seed, i), ctx)
+            grow(members, None, level + 1, child_seed(seed, i), ctx)
         } else {
             ctx.progress.add(members.len() as u64);
             Vec::new()
@@ -164,7 +187,8 @@ fn grow(
             children,
         }
     };
-    if offsets[offsets.len() - 1] >= PARALLEL_SUBTREE {
+    let total: usize = sizes.iter().map(|&s| s as usize).sum();
+    if total >= PARALLEL_SUBTREE {
         parts.into_par_iter().map(child).collect()
     } else {
         parts.into_iter().map(child).collect()
@@ -240,17 +264,17 @@ pub(crate) fn train(
             images.len()
         )));
     }
+    // The one copy of the training set, partitioned in place as the tree grows.
     let mut descs: Vec<Descriptor> = Vec::with_capacity(total);
     images.iter().for_each(|im| descs.extend_from_slice(im));
-    let mut scratch = vec![Descriptor::default(); total];
     let ctx = Ctx {
         k: params.k as usize,
         depth: params.depth,
         max_iterations: params.max_iterations,
         progress: StageCounter::start(progress, None, Stage::Clustering, total as u64),
     };
-    let root_children = grow(&mut descs, &mut scratch, 1, mix64(params.seed), &ctx);
-    drop((descs, scratch));
+    let root_children = grow(&mut descs, Some(images), 1, mix64(params.seed), &ctx);
+    drop(descs);
     let (descriptors, links) = flatten(root_children)?;
     let tree = Tree::new(params.k, params.depth, descriptors, links)
         .map_err(|e| Error::format("<training>", format!("internal error: {e}")))?;
