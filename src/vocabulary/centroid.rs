@@ -128,21 +128,20 @@ impl BitCounts {
     }
 
     /// The bitwise-majority descriptor (DBoW2's tie rule: bit set when count ≥ ⌈n/2⌉). All
-    /// zeros when nothing was added.
-    pub(crate) fn majority(&self) -> Descriptor {
-        let mut c = self.clone();
-        c.flush();
-        let threshold = c.n.div_ceil(2);
+    /// zeros when nothing was added. Flushes the pending lanes (which changes no count).
+    pub(crate) fn majority(&mut self) -> Descriptor {
+        self.flush();
         let mut out = [0u8; 32];
-        if c.n == 0 {
+        if self.n == 0 {
             return Descriptor(out);
         }
-        for (i, byte) in out.iter_mut().enumerate() {
-            for j in 0..8 {
-                if c.counts[8 * i + j] >= threshold {
-                    *byte |= 1 << j;
-                }
+        let threshold = self.n.div_ceil(2);
+        for (byte, counts) in out.iter_mut().zip(self.counts.chunks_exact(8)) {
+            let mut b = 0u8;
+            for (j, &c) in counts.iter().enumerate() {
+                b |= ((c >= threshold) as u8) << j;
             }
+            *byte = b;
         }
         Descriptor(out)
     }

@@ -35,7 +35,7 @@
 use rayon::prelude::*;
 
 use super::centroid::BitCounts;
-use super::hamerly::{assign_exact, reassign, Members};
+use super::hamerly::{assign_exact, reassign, Bounds, Members};
 use crate::features::hamming::{with_kernel, Kernel};
 #[cfg(test)]
 use crate::features::hamming::{Nearest, Scalar};
@@ -75,16 +75,33 @@ pub(crate) fn k_majority(
 ) -> Clusters {
     debug_assert!(descs.len() > k && k >= 1);
     let parallel = descs.len() >= PARALLEL_MIN;
-    lloyd(descs, seed_d2(descs, k, seed, parallel), max_iterations)
+    let mut assignment = vec![u32::MAX; descs.len()];
+    let mut bounds = vec![[0u16; 2]; descs.len()];
+    let centroids = seed_d2(descs, k, seed, parallel, &mut assignment, &mut bounds);
+    lloyd_from(descs, centroids, assignment, bounds, max_iterations)
 }
 
-/// Steps 2–4 of the module docs from the centres `centroids`, with Hamerly's bounds and
-/// incremental counts ([`hamerly`](super::hamerly)).
-fn lloyd(descs: &[Descriptor], mut centroids: Vec<Descriptor>, max_iterations: u32) -> Clusters {
+/// [`lloyd_from`] from the centres `centroids` (the first assignment computes all distances).
+#[cfg(test)]
+fn lloyd(descs: &[Descriptor], centroids: Vec<Descriptor>, max_iterations: u32) -> Clusters {
     let parallel = descs.len() >= PARALLEL_MIN;
     let mut assignment = vec![u32::MAX; descs.len()];
     let mut bounds = vec![[0u16; 2]; descs.len()];
     assign_exact(descs, &centroids, &mut assignment, &mut bounds, parallel);
+    lloyd_from(descs, centroids, assignment, bounds, max_iterations)
+}
+
+/// Steps 2–4 of the module docs, with Hamerly's bounds and incremental counts
+/// ([`hamerly`](super::hamerly)), from the centres `centroids`, the nearest-centre
+/// `assignment` for them (first on ties) and valid `bounds`.
+fn lloyd_from(
+    descs: &[Descriptor],
+    mut centroids: Vec<Descriptor>,
+    mut assignment: Vec<u32>,
+    mut bounds: Vec<Bounds>,
+    max_iterations: u32,
+) -> Clusters {
+    let parallel = descs.len() >= PARALLEL_MIN;
     let mut sizes = cluster_sizes(&assignment, centroids.len());
     let mut repaired = repair(descs, &mut centroids, &mut assignment, &mut sizes);
     let mut counts = count_members(descs, &assignment, centroids.len(), parallel);
@@ -161,7 +178,11 @@ pub(crate) fn k_majority_reference(
     seed: u64,
 ) -> Clusters {
     let parallel = descs.len() >= PARALLEL_MIN;
-    lloyd_reference(descs, seed_d2(descs, k, seed, parallel), max_iterations)
+    lloyd_reference(
+        descs,
+        seed_d2_reference(descs, k, seed, parallel),
+        max_iterations,
+    )
 }
 
 /// [`lloyd`] as it was: all distances and a full recount at every iteration.
@@ -198,8 +219,103 @@ fn lloyd_reference(
     }
 }
 
-/// D² k-means++ seeding (module docs, step 1).
-fn seed_d2(descs: &[Descriptor], k: usize, seed: u64, parallel: bool) -> Vec<Descriptor> {
+/// D² k-means++ seeding (module docs, step 1), which also leaves in `assignment` the
+/// nearest centre of every descriptor (first on ties: a later centre replaces it only when
+/// strictly closer) and in `bounds` Hamerly's bounds for the centres chosen: the exact distance
+/// to that centre and the second smallest distance. Each new centre's distance to every
+/// descriptor is computed anyway for the D² weights, so this costs a compare and a select per
+/// descriptor, and the first assignment needs no distance of its own. (Skipping distances by
+/// the triangle inequality here, Elkan's lemma 1, was measured slower: a 256-bit Hamming
+/// distance is a few instructions, cheaper than the mispredicted branch that skips it.)
+fn seed_d2(
+    descs: &[Descriptor],
+    k: usize,
+    seed: u64,
+    parallel: bool,
+    assignment: &mut [u32],
+    bounds: &mut [Bounds],
+) -> Vec<Descriptor> {
+    let mut rng = SplitMix64::new(seed);
+    let first = descs[rng.below(descs.len() as u64) as usize];
+    let mut centroids = Vec::with_capacity(k);
+    centroids.push(first);
+    let kernel = Kernel::detect();
+    // Folds in centre `j`; per-chunk sums of D² after it.
+    let update = |assignment: &mut [u32],
+                  bounds: &mut [Bounds],
+                  j: usize,
+                  centre: &Descriptor|
+     -> Vec<u64> {
+        let work = |((a, b), dc): ((&mut [u32], &mut [Bounds]), &[Descriptor])| -> u64 {
+            with_kernel!(kernel, |k| {
+                let mut sum = 0u64;
+                for ((near, bound), x) in a.iter_mut().zip(b.iter_mut()).zip(dc) {
+                    let d = x.hamming(centre) as u16;
+                    let [dist, second] = *bound;
+                    let closer = d < dist;
+                    *near = if closer { j as u32 } else { *near };
+                    *bound = if closer {
+                        [d, dist]
+                    } else {
+                        [dist, second.min(d)]
+                    };
+                    let d = bound[0] as u64;
+                    sum += d * d;
+                }
+                sum
+            })
+        };
+        if parallel {
+            assignment
+                .par_chunks_mut(CHUNK)
+                .zip(bounds.par_chunks_mut(CHUNK))
+                .zip(descs.par_chunks(CHUNK))
+                .map(work)
+                .collect()
+        } else {
+            assignment
+                .chunks_mut(CHUNK)
+                .zip(bounds.chunks_mut(CHUNK))
+                .zip(descs.chunks(CHUNK))
+                .map(work)
+                .collect()
+        }
+    };
+    assignment.fill(0);
+    bounds.fill([u16::MAX, u16::MAX]);
+    let mut sums = update(assignment, bounds, 0, &first);
+    while centroids.len() < k {
+        let total: u64 = sums.iter().sum();
+        if total == 0 {
+            break;
+        }
+        let mut r = rng.below(total);
+        let mut chosen = descs.len() - 1;
+        'find: for (ci, &s) in sums.iter().enumerate() {
+            if r >= s {
+                r -= s;
+                continue;
+            }
+            let start = ci * CHUNK;
+            for (i, b) in bounds[start..].iter().enumerate() {
+                let d2 = (b[0] as u64) * (b[0] as u64);
+                if r < d2 {
+                    chosen = start + i;
+                    break 'find;
+                }
+                r -= d2;
+            }
+        }
+        let centre = descs[chosen];
+        centroids.push(centre);
+        sums = update(assignment, bounds, centroids.len() - 1, &centre);
+    }
+    centroids
+}
+
+/// D² k-means++ seeding as it was (all distances to every new centre), for the reference.
+#[cfg(test)]
+fn seed_d2_reference(descs: &[Descriptor], k: usize, seed: u64, parallel: bool) -> Vec<Descriptor> {
     let mut rng = SplitMix64::new(seed);
     let first = descs[rng.below(descs.len() as u64) as usize];
     let mut centroids = Vec::with_capacity(k);
@@ -336,7 +452,7 @@ fn majority_centroids(
     parallel: bool,
 ) -> Vec<Descriptor> {
     count_members(descs, assignment, k, parallel)
-        .iter()
+        .iter_mut()
         .map(BitCounts::majority)
         .collect()
 }
@@ -497,8 +613,8 @@ mod tests {
         let par = k_majority(&descs, 8, 5, 11);
         check_consistent(&descs, &par);
         // The sequential path run on the same data by hand.
-        let seq = seed_d2(&descs, 8, 11, false);
-        assert_eq!(seed_d2(&descs, 8, 11, true), seq);
+        let seq = seed_d2_reference(&descs, 8, 11, false);
+        assert_eq!(seed_d2_reference(&descs, 8, 11, true), seq);
         let mut a1 = vec![u32::MAX; descs.len()];
         let mut a2 = a1.clone();
         assign(&descs, &seq, &mut a1, true);
@@ -508,6 +624,39 @@ mod tests {
             majority_centroids(&descs, &a1, seq.len(), true),
             majority_centroids(&descs, &a1, seq.len(), false)
         );
+    }
+
+    /// The bounded seeding picks the reference's centres and leaves the nearest-centre
+    /// assignment (first on ties) and valid bounds, on both paths.
+    #[test]
+    fn bounded_seeding_equals_the_reference() {
+        for (n, groups, noise, mask) in [
+            (500, 4, 3, 0xff),
+            (900, 30, 0, 0x03),
+            (PARALLEL_MIN + 500, 12, 4, 0xff),
+            (PARALLEL_MIN + 99, 3, 1, 0x01),
+        ] {
+            let descs = clustered(n, groups, noise, mask, 77 + n as u64);
+            for (k, seed) in [(10, 0), (3, 5), (16, 1)] {
+                for parallel in [false, true] {
+                    let reference = seed_d2_reference(&descs, k, seed, parallel);
+                    let mut assignment = vec![u32::MAX; n];
+                    let mut bounds = vec![[0u16; 2]; n];
+                    let centroids =
+                        seed_d2(&descs, k, seed, parallel, &mut assignment, &mut bounds);
+                    assert_eq!(centroids, reference, "n {n} k {k}");
+                    for ((x, &a), b) in descs.iter().zip(&assignment).zip(&bounds) {
+                        let (near, dist) = nearest(x, &centroids);
+                        assert_eq!((a, b[0] as u32), (near, dist));
+                        for (c, centre) in centroids.iter().enumerate() {
+                            if c != a as usize {
+                                assert!(b[1] as u32 <= x.hamming(centre));
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Random descriptors around `groups` centres, bits flipped with probability 2^-`noise`
