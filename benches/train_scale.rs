@@ -12,7 +12,11 @@
 //! - `TVPR_TRAIN_SCALE_THREADS`: threads of the pool (default 2);
 //! - `TVPR_DBOW2_TRAIN`: path of the DBoW2 driver built by `scripts/build-dbow2`
 //!   (`benches/dbow2/train_dbow2.cpp`); without it DBoW2 is skipped. `TVPR_DBOW2_N`: the
-//!   size of its subset (the first descriptors of the bootstrapped set; default 10⁶).
+//!   size of its subset (the first descriptors of the bootstrapped set), on which ours is
+//!   trained too for the side-by-side figure. Default 250,000: upstream DBoW2 (3924753)
+//!   crashes (SIGSEGV in `FORB::distance` under `HKmeansStep` at depth 5, after 28 s and
+//!   63 s) on the first 10⁶ and 5·10⁵ of these descriptors; it has no empty-cluster
+//!   handling (DBoW2 PR #14).
 //!
 //! Printed once per bench run (a 10⁷ training takes minutes; criterion's ten samples would
 //! not fit): wall time, the CPU time of the pool's threads (each worker's
@@ -174,6 +178,22 @@ fn dbow2(images: &[Vec<Descriptor>], n: usize) {
     if !out.status.success() {
         eprintln!("{}", String::from_utf8_lossy(&out.stderr));
     }
+    // Ours on the same subset (the same images, cut the same way).
+    let subset: Vec<Vec<Descriptor>> = subset.iter().map(|im| im.to_vec()).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let (t, c) = (Instant::now(), process_ns());
+    let voc = pool.install(|| Vocabulary::train(&subset, &params(), &NoProgress).unwrap());
+    eprintln!(
+        "train_scale thermal-vpr k10L6 on the same {} descriptors, 1 thread: {:.2} s wall, \
+         {:.2} s process CPU, {} words",
+        n - left,
+        t.elapsed().as_secs_f64(),
+        (process_ns() - c) as f64 * 1e-9,
+        voc.word_count()
+    );
 }
 
 fn bench<M: Measurement>(
@@ -225,7 +245,7 @@ fn main() {
     );
     one_shot(&images, &pool);
     if !small {
-        dbow2(&images, env_usize("TVPR_DBOW2_N", 1_000_000).min(n));
+        dbow2(&images, env_usize("TVPR_DBOW2_N", 250_000).min(n));
     }
     drop(images);
     if criterion_n > 0 {
