@@ -225,8 +225,9 @@ fn lloyd_reference(
 /// to that centre and the second smallest distance. Each new centre's distance to every
 /// descriptor is computed anyway for the D² weights, so this costs a compare and a select per
 /// descriptor, and the first assignment needs no distance of its own. (Skipping distances by
-/// the triangle inequality here, Elkan's lemma 1, was measured slower: a 256-bit Hamming
-/// distance is a few instructions, cheaper than the mispredicted branch that skips it.)
+/// the triangle inequality here, Elkan's lemma 1, was tried and was not faster: 3.5–4.0 s
+/// against 2.9–3.6 s CPU for k10L6 on 10⁶ descriptors, three interleaved runs; a 256-bit
+/// Hamming distance costs a few instructions, about what the branch that skips it costs.)
 fn seed_d2(
     descs: &[Descriptor],
     k: usize,
