@@ -334,16 +334,18 @@ impl Database {
     /// Step 1 over the slots `lo..limit` of one range (`lo` a multiple of [`BLOCK`]), for
     /// [`query_parallel`](Database::query_parallel): the number of lists probed (the same
     /// for every range: [`probe`] chooses them from the lengths of whole lists), the range's
-    /// sums of them and its best slots. `lists` is [`l1_lists`](Self::l1_lists)'s.
+    /// sums of them and its best slots. `lists` is [`l1_lists`](Self::l1_lists)'s; `mins`
+    /// holds whole blocks of at least `limit − lo` slots, the first `limit − lo` zero.
     pub(super) fn probe_range(
         &self,
         lists: &[(f32, &PostingList)],
         max_results: usize,
         lo: usize,
         limit: usize,
+        mut mins: Vec<f32>,
     ) -> (usize, RangeProbe) {
         let n = limit - lo;
-        let mut mins = vec![0.0f32; n.div_ceil(BLOCK) * BLOCK];
+        debug_assert!(mins.len() >= n.div_ceil(BLOCK) * BLOCK);
         let mut walk = |mins: &mut [f32], k: usize| {
             if let Some(&(_, ahead)) = lists.get(k + 4) {
                 ahead.prefetch();

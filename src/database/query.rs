@@ -316,7 +316,13 @@ impl Database {
                 .map(|k| {
                     let r = range(k);
                     let end = limit.min(r.end).max(r.start);
-                    self.probe_range(&lists, max_results, r.start, end)
+                    // The range's accumulators travel with its probe to the thread that goes
+                    // on with it (they are this thread's buffer, handed back there).
+                    with_scratch(|scratch| {
+                        let mut mins = std::mem::take(&mut scratch.mins);
+                        zero_blocks(&mut mins, end - r.start);
+                        self.probe_range(&lists, max_results, r.start, end, mins)
+                    })
                 })
                 .collect();
             let walked = probed.first().map_or(0, |&(k, _)| k);
@@ -331,24 +337,15 @@ impl Database {
                 .into_par_iter()
                 .enumerate()
                 .map(|(k, probe)| {
-                    let mut scratch = Scratch {
-                        mins: probe.mins,
-                        ..Scratch::default()
-                    };
                     let start = Start::Probed {
                         lists: walked,
                         theta,
                     };
-                    self.query_with(
-                        &mut scratch,
-                        bow,
-                        max_results,
-                        max_id,
-                        None,
-                        range(k),
-                        start,
-                    )
-                    .0
+                    with_scratch(|scratch| {
+                        scratch.mins = probe.mins;
+                        self.query_with(scratch, bow, max_results, max_id, None, range(k), start)
+                            .0
+                    })
                 })
                 .flatten()
                 .collect()
