@@ -94,9 +94,8 @@ const PROBE_MIN: usize = 8;
 /// Where [`query_l1_early`](Database::query_l1_early) starts.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum Start {
-    /// From nothing summed: it probes itself. `hint` is a score N entries of the database
-    /// are known to reach (−∞ when none is known): θ is at least it.
-    Fresh { hint: f64 },
+    /// From nothing summed: it probes itself.
+    Fresh,
     /// The first `lists` lists of [`l1_lists`](Database::l1_lists) are already summed into
     /// the accumulators (step 1 done by the caller: [`query_parallel`]'s per-range probes),
     /// and θ is `theta` (−∞ when undefined).
@@ -120,9 +119,9 @@ impl Database {
     /// `mins[..limit − lo]` (zeroed by the caller, or holding the probe's sums with
     /// [`Start::Probed`]), and phase 1 is complete. `table` is the query's dense table buffer
     /// (all zeros, and left so). `start` says whether step 1 is still to do
-    /// ([`Start::Fresh`]; its `hint` raises θ, and the slots' best entries below it are left
-    /// out) or was done by the caller ([`Start::Probed`], with the θ of the whole database:
-    /// see [`query_parallel`](Database::query_parallel), whose ranges share it).
+    /// ([`Start::Fresh`]) or was done by the caller ([`Start::Probed`], with the θ of the
+    /// whole database: see [`query_parallel`](Database::query_parallel), whose ranges share
+    /// it, so that a range's best entries below it are left out).
     /// `floor` is the threshold of [`query_at_least`](Database::query_at_least) (−∞ for a
     /// plain query): entries below it are only needed if one is the best of all, so θ is at
     /// least min(floor, θ₁), θ₁ the best probed score (a score the best entry reaches).
@@ -156,7 +155,7 @@ impl Database {
         };
 
         let walked = match start {
-            Start::Fresh { .. } => 0,
+            Start::Fresh => 0,
             Start::Probed { lists, .. } => lists,
         };
         if !self.early_applies(bow) {
@@ -181,7 +180,7 @@ impl Database {
 
         // 1. Probe (unless the caller did).
         let (mut k, theta) = match start {
-            Start::Fresh { hint } => {
+            Start::Fresh => {
                 let k = probe(&lists, mins, &mut walk);
                 if k == lists.len() {
                     return None;
@@ -191,7 +190,7 @@ impl Database {
                     Some((nth, best)) => nth.max(floor.min(best)),
                     None => f64::NEG_INFINITY,
                 };
-                (k, theta.max(hint))
+                (k, theta)
             }
             Start::Probed { lists: k, theta } => (k, theta),
         };

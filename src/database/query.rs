@@ -255,9 +255,7 @@ impl Database {
                 max_id,
                 min_score,
                 0..usize::MAX,
-                Start::Fresh {
-                    hint: f64::NEG_INFINITY,
-                },
+                Start::Fresh,
             )
         })
     }
@@ -354,9 +352,7 @@ impl Database {
                 .into_par_iter()
                 .map(|k| {
                     with_scratch(|scratch| {
-                        let start = Start::Fresh {
-                            hint: f64::NEG_INFINITY,
-                        };
+                        let start = Start::Fresh;
                         self.query_with(scratch, bow, max_results, max_id, None, range(k), start)
                             .0
                     })
@@ -417,7 +413,7 @@ impl Database {
         if counted {
             sums.resize(n, 0.0);
             counts.resize(n, 0);
-        } else if matches!(start, Start::Fresh { .. }) {
+        } else if matches!(start, Start::Fresh) {
             zero_blocks(mins, n);
         } else {
             // Probed: the caller's accumulators hold the probe's sums, in whole blocks.
