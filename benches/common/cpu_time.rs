@@ -35,51 +35,36 @@ pub fn process_ns() -> u64 {
     clock_ns(libc::CLOCK_PROCESS_CPUTIME_ID)
 }
 
-impl Measurement for ThreadCpuTime {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        now_ns()
-    }
-    fn end(&self, start: u64) -> u64 {
-        now_ns() - start
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        &CpuFormatter
-    }
+/// A criterion [`Measurement`] in nanoseconds of CPU time read by `$clock`.
+macro_rules! cpu_measurement {
+    ($name:ident, $clock:path) => {
+        impl Measurement for $name {
+            type Intermediate = u64;
+            type Value = u64;
+            fn start(&self) -> u64 {
+                $clock()
+            }
+            fn end(&self, start: u64) -> u64 {
+                $clock() - start
+            }
+            fn add(&self, a: &u64, b: &u64) -> u64 {
+                a + b
+            }
+            fn zero(&self) -> u64 {
+                0
+            }
+            fn to_f64(&self, v: &u64) -> f64 {
+                *v as f64
+            }
+            fn formatter(&self) -> &dyn ValueFormatter {
+                &CpuFormatter
+            }
+        }
+    };
 }
 
-impl Measurement for ProcessCpuTime {
-    type Intermediate = u64;
-    type Value = u64;
-    fn start(&self) -> u64 {
-        process_ns()
-    }
-    fn end(&self, start: u64) -> u64 {
-        process_ns() - start
-    }
-    fn add(&self, a: &u64, b: &u64) -> u64 {
-        a + b
-    }
-    fn zero(&self) -> u64 {
-        0
-    }
-    fn to_f64(&self, v: &u64) -> f64 {
-        *v as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        &CpuFormatter
-    }
-}
+cpu_measurement!(ThreadCpuTime, now_ns);
+cpu_measurement!(ProcessCpuTime, process_ns);
 
 struct CpuFormatter;
 
