@@ -128,6 +128,17 @@ pub enum Error {
     #[error("ONNX Runtime: {0}")]
     OnnxRuntime(String),
 
+    /// An output path that names one of the inputs (the same file, links followed; see
+    /// [`atomic::ensure_not_input`](crate::atomic::ensure_not_input)): writing it would
+    /// destroy the input. Nothing was written.
+    #[error("{}: is the same file as the input {}; refusing to overwrite an input", output.display(), input.display())]
+    OutputIsInput {
+        /// The output path given.
+        output: PathBuf,
+        /// The input it is the same file as.
+        input: PathBuf,
+    },
+
     /// An operation that needs data and got none (no images to train on, an empty
     /// vocabulary, a database with no entries where one is required, ...).
     #[error("empty input: {0}")]

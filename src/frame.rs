@@ -40,6 +40,12 @@ impl std::fmt::Debug for ThermalFrame {
     }
 }
 
+/// Largest image [`ThermalFrame::load`] and [`ThermalFrame::decode`] accept, in pixels
+/// (width × height): 2²⁵ = 33,554,432, e.g. 8192 × 4096, a 64 MiB frame of 16-bit counts.
+/// Thermal cameras are far smaller (640 × 512, 1280 × 1024); the limit stops a small file that
+/// declares a huge image from taking gigabytes.
+pub const DEFAULT_MAX_PIXELS: u64 = 1 << 25;
+
 impl ThermalFrame {
     /// Wraps counts in a frame. Fails if either side is zero, `data.len() != width × height`,
     /// `bit_depth` is not in 1..=16, or a count does not fit in `bit_depth` bits.
@@ -92,28 +98,65 @@ impl ThermalFrame {
     /// Loads a PNG or TIFF file (format guessed from its contents, not its extension).
     /// Errors name the file: [`Error::Io`] if it cannot be read, [`Error::ImageDecode`] if it is
     /// truncated or corrupt, [`Error::UnsupportedImage`] for floating-point data.
+    ///
+    /// An image declaring more than [`DEFAULT_MAX_PIXELS`] pixels is refused before it is
+    /// decoded ([`Error::UnsupportedImage`]); [`load_limited`](Self::load_limited) takes
+    /// another limit.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        Self::decode(&bytes, path)
+        Self::load_limited(path, DEFAULT_MAX_PIXELS)
     }
 
-    /// Decodes an image held in memory; `name` is used in error messages.
+    /// [`load`](Self::load) with a limit of `max_pixels` (width × height) instead of
+    /// [`DEFAULT_MAX_PIXELS`].
+    pub fn load_limited(path: impl AsRef<Path>, max_pixels: u64) -> Result<Self> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::decode_limited(&bytes, path, max_pixels)
+    }
+
+    /// Decodes an image held in memory; `name` is used in error messages. Refuses images
+    /// above [`DEFAULT_MAX_PIXELS`] as [`load`](Self::load) does.
     pub fn decode(bytes: &[u8], name: impl AsRef<Path>) -> Result<Self> {
+        Self::decode_limited(bytes, name, DEFAULT_MAX_PIXELS)
+    }
+
+    /// [`decode`](Self::decode) with a limit of `max_pixels` (width × height): the size the
+    /// file declares is read from its header first, and a larger image is refused before
+    /// anything is allocated for it (a 249 KB PNG can declare 16000 × 16000 pixels, 512 MB of
+    /// 16-bit counts). The decoder's own allocations are capped at 16 bytes per allowed pixel.
+    pub fn decode_limited(bytes: &[u8], name: impl AsRef<Path>, max_pixels: u64) -> Result<Self> {
         let name = name.as_ref();
         let decode_err = |e: image::ImageError| Error::ImageDecode {
             path: name.to_path_buf(),
             reason: e.to_string(),
         };
-        let reader = ImageReader::new(Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| Error::io(name, e))?;
-        if reader.format().is_none() {
+        let open = || {
+            let reader = ImageReader::new(Cursor::new(bytes))
+                .with_guessed_format()
+                .map_err(|e| Error::io(name, e))?;
+            if reader.format().is_none() {
+                return Err(Error::UnsupportedImage {
+                    path: name.to_path_buf(),
+                    reason: "not a PNG or TIFF file".into(),
+                });
+            }
+            Ok(reader)
+        };
+        let (w, h) = open()?.into_dimensions().map_err(decode_err)?;
+        let pixels = u64::from(w) * u64::from(h);
+        if pixels > max_pixels {
             return Err(Error::UnsupportedImage {
                 path: name.to_path_buf(),
-                reason: "not a PNG or TIFF file".into(),
+                reason: format!(
+                    "{w}x{h} is {pixels} pixels, above the limit of {max_pixels} \
+                     (raise it with --max-pixels, or ThermalFrame::load_limited)"
+                ),
             });
         }
+        let mut reader = open()?;
+        let mut limits = image::Limits::default();
+        limits.max_alloc = Some(max_pixels.saturating_mul(16).max(1 << 20));
+        reader.limits(limits);
         let image = reader.decode().map_err(decode_err)?;
         Self::from_dynamic(image).map_err(|e| match e {
             Error::UnsupportedImage { reason, .. } => Error::UnsupportedImage {

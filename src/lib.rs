@@ -63,7 +63,7 @@
 //! are default.
 #![warn(missing_docs)]
 
-mod atomic;
+pub mod atomic;
 pub mod bow;
 pub mod database;
 #[cfg(feature = "dataset")]

@@ -1,5 +1,6 @@
 //! [`FrameSource`]: an indexed collection of thermal frames a [`Pipeline`](super::Pipeline)
-//! describes in parallel, decoded up front (`[ThermalFrame]`) or on demand (`[PathBuf]`).
+//! describes in parallel, decoded up front (`[ThermalFrame]`) or on demand (`[PathBuf]`, or
+//! [`ImageFiles`] for another pixel limit than the decoder's default).
 
 use std::borrow::Cow;
 use std::path::PathBuf;
@@ -50,5 +51,26 @@ impl FrameSource for [PathBuf] {
 
     fn frame(&self, i: usize) -> Result<Cow<'_, ThermalFrame>> {
         ThermalFrame::load(&self[i]).map(Cow::Owned)
+    }
+}
+
+/// Image files decoded on demand with a pixel limit of `max_pixels` (width × height) instead
+/// of [`DEFAULT_MAX_PIXELS`](crate::frame::DEFAULT_MAX_PIXELS); see
+/// [`ThermalFrame::load_limited`].
+#[derive(Clone, Copy, Debug)]
+pub struct ImageFiles<'a> {
+    /// The files.
+    pub paths: &'a [PathBuf],
+    /// The largest image accepted, in pixels.
+    pub max_pixels: u64,
+}
+
+impl FrameSource for ImageFiles<'_> {
+    fn len(&self) -> usize {
+        self.paths.len()
+    }
+
+    fn frame(&self, i: usize) -> Result<Cow<'_, ThermalFrame>> {
+        ThermalFrame::load_limited(&self.paths[i], self.max_pixels).map(Cow::Owned)
     }
 }

@@ -24,7 +24,7 @@
 mod frames;
 mod spec;
 
-pub use frames::FrameSource;
+pub use frames::{FrameSource, ImageFiles};
 pub use spec::{ExtractorKind, PipelineSpec, SelectionMode};
 
 use std::sync::Arc;

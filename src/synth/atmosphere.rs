@@ -125,6 +125,7 @@ pub fn window_fraction(t_k: f64) -> f64 {
 
 /// A cloud layer.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Cloud {
     /// Base height above the ground, m.
     pub base_m: f64,
@@ -162,6 +163,7 @@ impl Cloud {
 
 /// A radiation-fog layer at air temperature.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Fog {
     /// Visibility, m.
     pub visibility_m: f64,

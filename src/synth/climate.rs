@@ -87,6 +87,7 @@ impl FromStr for ClimateName {
 
 /// Standard deviations of the day-to-day draws.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DayVariability {
     /// Of the daily mean air temperature, K.
     pub air_mean_k: f64,
@@ -98,6 +99,7 @@ pub struct DayVariability {
 
 /// A climate: the date of its day 0, its normals and how its days vary.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Climate {
     /// Which climate.
     pub name: ClimateName,

@@ -92,6 +92,7 @@ pub enum SurfaceState {
 
 /// One drive of the route: a day, a clock time and the conditions of that day.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Drive {
     /// The day (0 = the climate's day 0; may be negative).
     pub day: i32,

@@ -201,6 +201,7 @@ impl FromStr for SceneKind {
 
 /// Everything that defines a synthetic world. Same parameters → byte-identical output.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WorldParams {
     /// Seed of every random choice.
     pub seed: u64,

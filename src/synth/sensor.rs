@@ -92,6 +92,7 @@ use super::rng::{hash, hash32, mix64, unit64, NormalTable};
 /// they existed) take their default.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct SensorParams {
     /// Counts per kelvin at 300 K (default 40).
     pub counts_per_kelvin: f64,

@@ -25,6 +25,7 @@ use std::f64::consts::PI;
 /// Where the world is, and the calendar year of its time stamps (the date comes from the
 /// climate: [`super::climate::Climate::day0_of_year`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Site {
     /// Latitude in degrees north (default 36.37°, KAIST, Daejeon: the STheReO campus).
     pub latitude_deg: f64,

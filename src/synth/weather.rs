@@ -16,6 +16,7 @@ pub const KELVIN: f64 = 273.15;
 
 /// The normals of a climate's day.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Weather {
     /// Daily mean air temperature, °C (default 15: mid-October in Daejeon).
     pub air_mean_c: f64,

@@ -71,7 +71,10 @@ impl Default for TrainParams {
 }
 
 impl TrainParams {
-    fn validate(&self) -> Result<()> {
+    /// Checks the ranges [`Vocabulary::train`](super::Vocabulary::train) accepts (k in
+    /// 2..=[`MAX_K`], depth in 1..=[`MAX_DEPTH`]), so that a caller can refuse bad
+    /// parameters before extracting any feature.
+    pub fn validate(&self) -> Result<()> {
         if !(2..=MAX_K).contains(&self.k) {
             return Err(Error::param(
                 "k",

@@ -5,12 +5,13 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use thermal_vpr::pipeline::ImageFiles;
 use thermal_vpr::preprocess::Role;
 use thermal_vpr::scoring::ScoringType;
 use thermal_vpr::vocabulary::{TrainParams, Vocabulary, WeightingType};
 use thermal_vpr::{Error, Result};
 
-use super::common::{build_pipeline, expand_images, Bar, FeatureArgs};
+use super::common::{build_pipeline, check_output, expand_images, Bar, FeatureArgs};
 
 /// `--weighting` values.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -75,10 +76,10 @@ pub struct Args {
     #[command(flatten)]
     features: FeatureArgs,
     /// Branching factor.
-    #[arg(short, long, default_value_t = 10)]
+    #[arg(short, long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(2..=thermal_vpr::vocabulary::MAX_K as i64))]
     k: u32,
     /// Depth of the tree.
-    #[arg(short = 'L', long = "depth", default_value_t = 5)]
+    #[arg(short = 'L', long = "depth", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=thermal_vpr::vocabulary::MAX_DEPTH as i64))]
     depth: u32,
     /// Word weighting.
     #[arg(long, value_enum, default_value_t = WeightingArg::TfIdf)]
@@ -95,11 +96,29 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<()> {
+    // Every argument is checked before the first image is read.
+    let params = TrainParams {
+        k: args.k,
+        depth: args.depth,
+        weighting: args.weighting.into(),
+        scoring: args.scoring.into(),
+        seed: args.seed,
+        ..TrainParams::default()
+    };
+    params.validate()?;
+    let spec = args.features.spec();
+    spec.validate()?;
     let files = expand_images(&args.images)?;
+    check_output(&args.out, files.iter().map(PathBuf::as_path))?;
     let t0 = Instant::now();
-    let pipeline = build_pipeline(&args.features.spec(), &files)?;
+    let max_pixels = args.features.max_pixels;
+    let pipeline = build_pipeline(&spec, &files, max_pixels)?;
     let bar = Bar::new();
-    let features = pipeline.features_all(&files[..], Role::Database, &bar);
+    let source = ImageFiles {
+        paths: &files,
+        max_pixels,
+    };
+    let features = pipeline.features_all(&source, Role::Database, &bar);
     bar.finish();
     let features = features?;
     let descriptors: Vec<_> = features.into_iter().map(|f| f.descriptors).collect();
@@ -111,14 +130,6 @@ pub fn run(args: &Args) -> Result<()> {
         )));
     }
     let t1 = Instant::now();
-    let params = TrainParams {
-        k: args.k,
-        depth: args.depth,
-        weighting: args.weighting.into(),
-        scoring: args.scoring.into(),
-        seed: args.seed,
-        ..TrainParams::default()
-    };
     let bar = Bar::new();
     let vocabulary = Vocabulary::train(&descriptors, &params, &bar);
     bar.finish();

@@ -5,7 +5,7 @@ use std::sync::Mutex;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use indicatif::{ProgressBar, ProgressStyle};
-use thermal_vpr::frame::is_image_file;
+use thermal_vpr::frame::{is_image_file, DEFAULT_MAX_PIXELS};
 use thermal_vpr::pipeline::{ExtractorKind, Pipeline, PipelineSpec, SelectionMode};
 use thermal_vpr::preprocess::{
     ExecutionDevice, PreprocessSpec, PreprocessorPair, TranslatorOptions,
@@ -124,13 +124,17 @@ pub struct FeatureArgs {
     /// Which ORB implementation: native (pure Rust) or opencv (needs a build with the `opencv` feature).
     #[arg(long, default_value = "native", value_parser = extractor_parser())]
     pub extractor: ExtractorKind,
-    /// Number of features per image.
-    #[arg(long, default_value_t = 1000)]
+    /// Number of features per image (1 to 100000).
+    #[arg(long, default_value_t = 1000, value_parser = parse_features)]
     pub features: usize,
     /// Keypoint selection: orbslam (grid cells with a fallback FAST threshold, quadtree; suits
     /// low-contrast thermal frames) or opencv (one FAST threshold, best by Harris score).
     #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
     pub mode: SelectionMode,
+    /// Largest image decoded, in pixels (width x height); larger files are refused before
+    /// they are decoded.
+    #[arg(long, default_value_t = DEFAULT_MAX_PIXELS, value_parser = parse_max_pixels)]
+    pub max_pixels: u64,
 }
 
 impl FeatureArgs {
@@ -147,13 +151,18 @@ impl FeatureArgs {
 
 /// The pipeline (without vocabulary) of `spec`; `shin` without a reference uses the pooled
 /// statistics of the frames of `reference` (decoded here in parallel).
-pub fn build_pipeline(spec: &PipelineSpec, reference: &[PathBuf]) -> Result<Pipeline> {
+/// Frames above `max_pixels` are refused.
+pub fn build_pipeline(
+    spec: &PipelineSpec,
+    reference: &[PathBuf],
+    max_pixels: u64,
+) -> Result<Pipeline> {
     use rayon::prelude::*;
     spec.validate()?;
     let frames: Vec<ThermalFrame> = if spec.needs_reference_frames()? {
         reference
             .par_iter()
-            .map(ThermalFrame::load)
+            .map(|p| ThermalFrame::load_limited(p, max_pixels))
             .collect::<Result<_>>()?
     } else {
         Vec::new()
@@ -197,4 +206,73 @@ pub fn device(arg: Option<ExecutionDevice>) -> Result<ExecutionDevice> {
         Some(d) => Ok(d),
         None => Ok(ExecutionDevice::from_env()?.unwrap_or_default()),
     }
+}
+
+/// Most worker threads a `--threads` option accepts.
+pub const MAX_THREADS: usize = 1024;
+
+/// Parses a `--threads` value: 1 to [`MAX_THREADS`].
+pub fn parse_threads(s: &str) -> std::result::Result<usize, String> {
+    parse_in_range(s, 1, MAX_THREADS as u64).map(|v| v as usize)
+}
+
+/// Parses a `--features` value: 1 to 100000.
+pub fn parse_features(s: &str) -> std::result::Result<usize, String> {
+    parse_in_range(s, 1, 100_000).map(|v| v as usize)
+}
+
+/// Parses a `--max-pixels` value: 1 to 2^32 (a 65536 x 65536 image).
+pub fn parse_max_pixels(s: &str) -> std::result::Result<u64, String> {
+    parse_in_range(s, 1, 1 << 32)
+}
+
+/// An integer in `lo..=hi`.
+pub fn parse_in_range(s: &str, lo: u64, hi: u64) -> std::result::Result<u64, String> {
+    let v: u64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number"))?;
+    if !(lo..=hi).contains(&v) {
+        return Err(format!("{v} is not in {lo}..={hi}"));
+    }
+    Ok(v)
+}
+
+/// A parser of finite numbers in `lo..=hi` (for `value_parser = float_in(…)`).
+pub fn float_in(lo: f64, hi: f64) -> impl Fn(&str) -> std::result::Result<f64, String> + Clone {
+    move |s: &str| {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number"))?;
+        if !(v >= lo && v <= hi) {
+            return Err(format!("{v} is not in {lo}..={hi}"));
+        }
+        Ok(v)
+    }
+}
+
+/// Checks, before any work starts, that a file can be written at `output` (its folder exists;
+/// it is not a folder; see `thermal_vpr::atomic`) and that it is none of `inputs`.
+pub fn check_output<'a>(
+    output: &std::path::Path,
+    inputs: impl IntoIterator<Item = &'a std::path::Path>,
+) -> Result<()> {
+    thermal_vpr::atomic::check_output(output)?;
+    thermal_vpr::atomic::ensure_not_input(output, inputs)
+}
+
+/// Checks, before any work starts, that `folder` (the `flag` option) is a folder or can be
+/// created: it is not an existing file.
+pub fn check_output_folder(folder: &std::path::Path, flag: &'static str) -> Result<()> {
+    if folder.exists() && !folder.is_dir() {
+        return Err(Error::param(
+            flag,
+            format!(
+                "{} is a file; it must be a folder (or not exist yet)",
+                folder.display()
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -35,8 +35,8 @@ pub struct Args {
     /// mid-October day, 20:00 queries against 09:00 + 15:00).
     #[arg(long, value_enum, default_value_t = DemoWorld::Sthereo)]
     world: DemoWorld,
-    /// Worker threads [default: all cores].
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 [default: all cores].
+    #[arg(long, value_parser = super::common::parse_threads)]
     threads: Option<usize>,
     /// The ONNX Runtime library (file or folder) for translator rows.
     #[arg(long)]
@@ -72,6 +72,11 @@ pub fn run(args: &Args) -> Result<()> {
     // The configuration's translator options keep their cache folder (<cache>/translations).
     config.translator.onnxruntime = args.onnxruntime.clone();
     config.translator.device = super::common::device(args.device)?;
+    // The output folder is checked before minutes of work, not after.
+    if let Some(out) = &args.out {
+        super::common::check_output_folder(out, "out")?;
+    }
+    super::common::check_output_folder(&args.cache, "cache")?;
     let demo = Demo::new(config)?;
     let bars = Bars::new(args.quiet);
     let outcome = demo.run(&bars);

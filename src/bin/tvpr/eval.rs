@@ -51,16 +51,16 @@ pub struct Args {
     #[arg(long)]
     train_dataset: Option<PathBuf>,
     /// Spacing of the training frames, metres.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = super::common::float_in(0.01, 10_000.0))]
     train_sample_m: f64,
     /// At most this many training frames (evenly spread).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000_000))]
     train_max_frames: Option<usize>,
     /// Vocabulary branching factor (training).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(2..=thermal_vpr::vocabulary::MAX_K as i64))]
     k: u32,
     /// Vocabulary depth (training).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=thermal_vpr::vocabulary::MAX_DEPTH as i64))]
     depth: u32,
     /// Seed of the vocabulary clustering.
     #[arg(long, default_value_t = 0)]
@@ -69,13 +69,13 @@ pub struct Args {
     #[arg(long)]
     cache: Option<PathBuf>,
     /// Keep one frame per this many metres of travel in the query and database sequences.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = super::common::float_in(0.01, 10_000.0))]
     sample_m: f64,
     /// Positive radii in metres, comma-separated; the first is the main one.
-    #[arg(long, value_delimiter = ',', default_value = "25,10,5")]
+    #[arg(long, value_delimiter = ',', default_value = "25,10,5", value_parser = super::common::float_in(0.01, 100_000.0))]
     radius: Vec<f64>,
     /// The N of top-N recall, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "1,5,10")]
+    #[arg(long, value_delimiter = ',', default_value = "1,5,10", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000))]
     top_n: Vec<usize>,
     /// Output folder.
     #[arg(long)]
@@ -84,13 +84,13 @@ pub struct Args {
     #[arg(long, default_value = "native", value_parser = extractor_parser())]
     extractor: ExtractorKind,
     /// Features per frame.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = super::common::parse_features)]
     features: usize,
     /// Keypoint selection (orbslam: FAST per cell with fallback, the one thermal frames need).
     #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
     mode: SelectionMode,
-    /// Worker threads [default: all cores].
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 [default: all cores].
+    #[arg(long, value_parser = super::common::parse_threads)]
     threads: Option<usize>,
     /// The ONNX Runtime library (file or folder) for translator rows.
     #[arg(long)]
@@ -241,6 +241,7 @@ pub fn print_result(result: &StudyResult, out: &std::path::Path, seconds: f64) {
 pub fn run(args: &Args) -> Result<()> {
     let start = Instant::now();
     let rows = parse_rows(&args.preprocess)?;
+    super::common::check_output_folder(&args.out, "out")?;
     let dataset = Dataset::open(&args.dataset)?;
     let train_data = match &args.train_dataset {
         Some(p) => Dataset::open(p)?,

@@ -37,11 +37,12 @@ pub fn run(args: &Args) -> Result<()> {
     let files = super::common::expand_images(&args.images)?;
     // `shin` without an explicit reference matches every frame to the pooled statistics of
     // all the frames given.
-    let pipeline = build_pipeline(&args.pipeline.spec(), &files)?;
+    let max_pixels = args.pipeline.max_pixels;
+    let pipeline = build_pipeline(&args.pipeline.spec(), &files, max_pixels)?;
     let pre = pipeline.preprocessors().for_role(Role::Query);
     let extractor = pipeline.extractor();
     for path in &files {
-        let frame = ThermalFrame::load(path)?;
+        let frame = ThermalFrame::load_limited(path, max_pixels)?;
         let d = pipeline.describe(&frame, Role::Query, false)?;
         let features = d.features;
         let (pre_ms, ext_ms) = (

@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use thermal_vpr::database::DirectIndex;
+use thermal_vpr::pipeline::ImageFiles;
 use thermal_vpr::vocabulary::Vocabulary;
-use thermal_vpr::Result;
+use thermal_vpr::{Error, Result};
 
-use super::common::{build_pipeline, expand_images, Bar, FeatureArgs};
+use super::common::{build_pipeline, check_output, expand_images, Bar, FeatureArgs};
 
 /// Arguments of `tvpr index`.
 #[derive(clap::Args)]
@@ -35,17 +36,34 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let spec = args.features.spec();
     spec.validate()?;
-    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
     let files = expand_images(&args.images)?;
+    let inputs = std::iter::once(args.vocab.as_path()).chain(files.iter().map(PathBuf::as_path));
+    check_output(&args.out, inputs)?;
+    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
     let direct = match args.direct_index_levels {
+        // DBoW2 takes the root for any level at or above the depth; more is a mistake here.
+        Some(l) if l > vocabulary.depth() => {
+            return Err(Error::param(
+                "direct-index-levels",
+                format!(
+                    "{l} levels above the leaves, but the vocabulary is {} levels deep",
+                    vocabulary.depth()
+                ),
+            ))
+        }
         Some(l) => DirectIndex::Levels(l),
         None => DirectIndex::None,
     };
-    let pipeline = build_pipeline(&spec, &files)?
+    let max_pixels = args.features.max_pixels;
+    let pipeline = build_pipeline(&spec, &files, max_pixels)?
         .with_vocabulary(vocabulary.clone())
         .with_direct_index(direct);
     let bar = Bar::new();
-    let indexed = pipeline.index(&files[..], &bar);
+    let source = ImageFiles {
+        paths: &files,
+        max_pixels,
+    };
+    let indexed = pipeline.index(&source, &bar);
     bar.finish();
     let mut db = indexed?;
     for (id, path) in (0u32..).zip(&files) {

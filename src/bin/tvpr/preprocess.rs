@@ -29,8 +29,11 @@ pub struct Args {
     #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
     device: Option<ExecutionDevice>,
     /// ONNX Runtime threads for translator specs.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = super::common::parse_threads)]
     threads: usize,
+    /// Largest image decoded, in pixels (width x height).
+    #[arg(long, default_value_t = thermal_vpr::frame::DEFAULT_MAX_PIXELS, value_parser = super::common::parse_max_pixels)]
+    max_pixels: u64,
 }
 
 /// The `--role` values.
@@ -41,7 +44,8 @@ enum RoleArg {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let frame = ThermalFrame::load(&args.input)?;
+    super::common::check_output(&args.output, [args.input.as_path()])?;
+    let frame = ThermalFrame::load_limited(&args.input, args.max_pixels)?;
     let options = TranslatorOptions {
         onnxruntime: args.onnxruntime.clone(),
         device: super::common::device(args.device)?,

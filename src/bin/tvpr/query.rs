@@ -11,6 +11,7 @@ use thermal_vpr::vocabulary::Vocabulary;
 use thermal_vpr::{Error, Result, ThermalFrame};
 
 use super::common::build_pipeline;
+use thermal_vpr::frame::DEFAULT_MAX_PIXELS;
 
 /// Arguments of `tvpr query`.
 #[derive(clap::Args)]
@@ -24,7 +25,7 @@ pub struct Args {
     /// The query image.
     image: PathBuf,
     /// Number of results.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     top: usize,
     /// Print JSON.
     #[arg(long)]
@@ -49,8 +50,8 @@ pub fn run(args: &Args) -> Result<()> {
              so queries cannot be described the way its entries were",
         )
     })?;
-    let pipeline =
-        build_pipeline(&spec, std::slice::from_ref(&args.image))?.with_vocabulary(vocabulary);
+    let pipeline = build_pipeline(&spec, std::slice::from_ref(&args.image), DEFAULT_MAX_PIXELS)?
+        .with_vocabulary(vocabulary);
     let frame = ThermalFrame::load(&args.image)?;
     let d = pipeline.describe(&frame, Role::Query, false)?;
     let bow = d.bow.expect("the pipeline has a vocabulary");

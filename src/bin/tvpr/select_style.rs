@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', required = true)]
     db: Vec<String>,
     /// Number of style codes drawn from N(0, I).
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=4096))]
     candidates: usize,
     /// Seed of the first code (code i uses seed + i; `style=SEED` reproduces it).
     #[arg(long, default_value_t = 0)]
@@ -65,13 +65,13 @@ pub struct Args {
     vocab: PathBuf,
     /// Keep one frame per this many metres of travel (a larger spacing makes the search
     /// faster).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = super::common::float_in(0.01, 10_000.0))]
     sample_m: f64,
     /// Positive radius, metres.
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = 25.0, value_parser = super::common::float_in(0.01, 100_000.0))]
     radius: f64,
     /// Features per frame.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = super::common::parse_features)]
     features: usize,
     /// Keypoint selection.
     #[arg(long, default_value = "orbslam", value_parser = mode_parser())]
@@ -90,8 +90,8 @@ pub struct Args {
     /// Runtime: scripts/fetch-onnxruntime --gpu); default: THERMAL_VPR_DEVICE, else cpu.
     #[arg(long, value_name = "DEVICE", value_parser = parse_device)]
     device: Option<ExecutionDevice>,
-    /// Worker threads [default: all cores].
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 [default: all cores].
+    #[arg(long, value_parser = super::common::parse_threads)]
     threads: Option<usize>,
     /// No progress bars.
     #[arg(long)]

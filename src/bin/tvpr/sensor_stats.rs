@@ -15,7 +15,7 @@ pub struct Args {
     /// numbers, other names (a stray still) are left out.
     dir: PathBuf,
     /// Measure only the first N frames.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=10_000_000))]
     frames: Option<usize>,
     /// Print a JSON object instead of the table.
     #[arg(long)]

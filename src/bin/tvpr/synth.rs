@@ -109,9 +109,15 @@ impl SynthArgs {
                     thermal_vpr::Error::format(path.display().to_string(), e.to_string())
                 })?;
                 let value = value.get("params").cloned().unwrap_or(value);
-                serde_json::from_value::<WorldParams>(value).map_err(|e| {
+                let p = serde_json::from_value::<WorldParams>(value).map_err(|e| {
                     thermal_vpr::Error::format(path.display().to_string(), e.to_string())
-                })?
+                })?;
+                // The file's own values are checked here, so that an error names it; the
+                // options below are checked with the world.
+                p.validate().map_err(|e| {
+                    thermal_vpr::Error::format(path.display().to_string(), e.to_string())
+                })?;
+                p
             }
             None if self.demo => WorldParams::demo(1),
             None => WorldParams::default(),
@@ -157,6 +163,12 @@ impl SynthArgs {
 /// Runs `tvpr synth`.
 pub fn run(args: &SynthArgs) -> thermal_vpr::Result<()> {
     let times = args.drives()?;
+    // Every argument is checked before the world is generated.
+    super::common::check_output_folder(&args.out, "out")?;
+    args.params()?.validate()?;
+    if let Some(sheet) = &args.contact_sheet {
+        thermal_vpr::atomic::check_output(sheet)?;
+    }
     if !args.sheet_only {
         generate(args, &times)?;
     }
