@@ -35,7 +35,15 @@ impl Envelope {
     /// byte at fault.
     pub fn open<'a>(&self, bytes: &'a [u8], name: &str) -> Result<&'a [u8]> {
         let fail = |at: usize, reason: String| Error::format_at(name, format!("byte {at}"), reason);
-        let bad_magic = || fail(0, format!("not a thermal-vpr {} (bad magic)", self.what));
+        let bad_magic = || {
+            let hint = identify(bytes)
+                .map(|what| format!(": it is {what}"))
+                .unwrap_or_default();
+            fail(
+                0,
+                format!("not a thermal-vpr {} (bad magic){hint}", self.what),
+            )
+        };
         let minimum = self.header_len + self.checksum_len;
         if bytes.len() < minimum {
             if bytes.len() >= 8 && bytes[..8] != self.magic {
@@ -127,5 +135,64 @@ mod tests {
         let mut padded = b.clone();
         padded.push(0);
         assert!(reason(&padded).contains("truncated or padded"));
+    }
+}
+
+/// What a file that is not the one expected looks like, from its first bytes, for the hint of
+/// a "bad magic" error: another thermal-vpr file, an archive to unpack, an image, a text
+/// vocabulary. `None` when nothing is recognised.
+pub(crate) fn identify(bytes: &[u8]) -> Option<&'static str> {
+    const KNOWN: [(&[u8], &str); 9] = [
+        (b"\x89TVPRDB\n", "a thermal-vpr keyframe database"),
+        (b"\x89TVPRLC\n", "a thermal-vpr loop-detector state"),
+        (b"TVPRVOC\0", "a thermal-vpr vocabulary"),
+        (
+            b"\x1f\x8b",
+            "a gzip file (unpack it first, e.g. with gunzip or tar -xzf)",
+        ),
+        (b"PK\x03\x04", "a zip archive (unpack it first)"),
+        (b"BZh", "a bzip2 file (unpack it first)"),
+        (b"\xfd7zXZ\0", "an xz file (unpack it first)"),
+        (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+        (b"%YAML", "a YAML file (a DBoW2 vocabulary?)"),
+    ];
+    if let Some(&(_, what)) = KNOWN.iter().find(|(magic, _)| bytes.starts_with(magic)) {
+        return Some(what);
+    }
+    if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
+        return Some("a TIFF image");
+    }
+    if bytes.len() >= 262 && &bytes[257..262] == b"ustar" {
+        return Some("a tar archive (unpack it first, e.g. with tar -xf)");
+    }
+    // ORBvoc.txt starts with "k L scoring weighting" in ASCII digits.
+    let head = &bytes[..bytes.len().min(64)];
+    let line = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    let fields: Vec<&[u8]> = line
+        .split(|&b| b == b' ')
+        .filter(|f| !f.is_empty())
+        .collect();
+    if fields.len() == 4 && fields.iter().all(|f| f.iter().all(u8::is_ascii_digit)) {
+        return Some("a vocabulary in ORBvoc.txt's text format");
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::identify;
+
+    #[test]
+    fn other_files_are_recognised_for_the_hint() {
+        assert_eq!(identify(b"TVPRVOC\0rest"), Some("a thermal-vpr vocabulary"));
+        assert!(identify(b"\x1f\x8b\x08\0").unwrap().contains("unpack"));
+        assert!(identify(b"10 6  0 0\n0 0 252 188")
+            .unwrap()
+            .contains("ORBvoc"));
+        let mut tar = vec![0u8; 600];
+        tar[257..262].copy_from_slice(b"ustar");
+        assert!(identify(&tar).unwrap().contains("tar archive"));
+        assert_eq!(identify(b"hello world"), None);
+        assert_eq!(identify(b""), None);
     }
 }

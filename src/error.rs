@@ -95,7 +95,7 @@ pub enum Error {
     /// A file built on another vocabulary than the one given (a database or a loop-detector
     /// state records the [`Vocabulary::fingerprint`](crate::Vocabulary::fingerprint) of the
     /// vocabulary its vectors came from): its word ids would mean other words.
-    #[error("{source_name}: vocabulary fingerprint mismatch: the file was built with {found:#018x}, the vocabulary given is {expected:#018x}")]
+    #[error("{source_name}: vocabulary fingerprint mismatch: the file was built with {found:#018x}, the vocabulary given is {expected:#018x} (use the vocabulary it was built with, or build it again over this one)")]
     VocabularyMismatch {
         /// The file (or "<memory>").
         source_name: String,

@@ -70,7 +70,11 @@ fn main() -> ExitCode {
         Command::BuildVocab(args) => build_vocab::run(&args),
         Command::Vocab(args) => vocab::run(&args),
         Command::Index(args) => index::run(&args),
-        Command::Query(args) => query::run(&args),
+        Command::Query(args) => match query::run(&args) {
+            Ok(true) => Ok(()),
+            Ok(false) => return ExitCode::FAILURE,
+            Err(e) => Err(e),
+        },
         Command::Demo(args) => demo::run(&args),
         Command::Eval(args) => eval::run(&args),
         #[cfg(feature = "onnx")]
