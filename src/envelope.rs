@@ -86,6 +86,46 @@ impl Envelope {
     }
 }
 
+/// What a file that is not the one expected looks like, from its first bytes, for the hint of
+/// a "bad magic" error: another thermal-vpr file, an archive to unpack, an image, a text
+/// vocabulary. `None` when nothing is recognised.
+pub(crate) fn identify(bytes: &[u8]) -> Option<&'static str> {
+    const KNOWN: [(&[u8], &str); 9] = [
+        (b"\x89TVPRDB\n", "a thermal-vpr keyframe database"),
+        (b"\x89TVPRLC\n", "a thermal-vpr loop-detector state"),
+        (b"TVPRVOC\0", "a thermal-vpr vocabulary"),
+        (
+            b"\x1f\x8b",
+            "a gzip file (unpack it first, e.g. with gunzip or tar -xzf)",
+        ),
+        (b"PK\x03\x04", "a zip archive (unpack it first)"),
+        (b"BZh", "a bzip2 file (unpack it first)"),
+        (b"\xfd7zXZ\0", "an xz file (unpack it first)"),
+        (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+        (b"%YAML", "a YAML file (a DBoW2 vocabulary?)"),
+    ];
+    if let Some(&(_, what)) = KNOWN.iter().find(|(magic, _)| bytes.starts_with(magic)) {
+        return Some(what);
+    }
+    if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
+        return Some("a TIFF image");
+    }
+    if bytes.len() >= 262 && &bytes[257..262] == b"ustar" {
+        return Some("a tar archive (unpack it first, e.g. with tar -xf)");
+    }
+    // ORBvoc.txt starts with "k L scoring weighting" in ASCII digits.
+    let head = &bytes[..bytes.len().min(64)];
+    let line = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    let fields: Vec<&[u8]> = line
+        .split(|&b| b == b' ')
+        .filter(|f| !f.is_empty())
+        .collect();
+    if fields.len() == 4 && fields.iter().all(|f| f.iter().all(u8::is_ascii_digit)) {
+        return Some("a vocabulary in ORBvoc.txt's text format");
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,51 +176,6 @@ mod tests {
         padded.push(0);
         assert!(reason(&padded).contains("truncated or padded"));
     }
-}
-
-/// What a file that is not the one expected looks like, from its first bytes, for the hint of
-/// a "bad magic" error: another thermal-vpr file, an archive to unpack, an image, a text
-/// vocabulary. `None` when nothing is recognised.
-pub(crate) fn identify(bytes: &[u8]) -> Option<&'static str> {
-    const KNOWN: [(&[u8], &str); 9] = [
-        (b"\x89TVPRDB\n", "a thermal-vpr keyframe database"),
-        (b"\x89TVPRLC\n", "a thermal-vpr loop-detector state"),
-        (b"TVPRVOC\0", "a thermal-vpr vocabulary"),
-        (
-            b"\x1f\x8b",
-            "a gzip file (unpack it first, e.g. with gunzip or tar -xzf)",
-        ),
-        (b"PK\x03\x04", "a zip archive (unpack it first)"),
-        (b"BZh", "a bzip2 file (unpack it first)"),
-        (b"\xfd7zXZ\0", "an xz file (unpack it first)"),
-        (b"\x89PNG\r\n\x1a\n", "a PNG image"),
-        (b"%YAML", "a YAML file (a DBoW2 vocabulary?)"),
-    ];
-    if let Some(&(_, what)) = KNOWN.iter().find(|(magic, _)| bytes.starts_with(magic)) {
-        return Some(what);
-    }
-    if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
-        return Some("a TIFF image");
-    }
-    if bytes.len() >= 262 && &bytes[257..262] == b"ustar" {
-        return Some("a tar archive (unpack it first, e.g. with tar -xf)");
-    }
-    // ORBvoc.txt starts with "k L scoring weighting" in ASCII digits.
-    let head = &bytes[..bytes.len().min(64)];
-    let line = head.split(|&b| b == b'\n').next().unwrap_or_default();
-    let fields: Vec<&[u8]> = line
-        .split(|&b| b == b' ')
-        .filter(|f| !f.is_empty())
-        .collect();
-    if fields.len() == 4 && fields.iter().all(|f| f.iter().all(u8::is_ascii_digit)) {
-        return Some("a vocabulary in ORBvoc.txt's text format");
-    }
-    None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::identify;
 
     #[test]
     fn other_files_are_recognised_for_the_hint() {
