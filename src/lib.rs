@@ -93,4 +93,4 @@ pub use frame::{GrayImage, ThermalFrame};
 pub use pipeline::{Pipeline, PipelineSpec};
 pub use preprocess::Preprocessor;
 pub use progress::{NoProgress, Progress};
-pub use vocabulary::Vocabulary;
+pub use vocabulary::{Vocabulary, VocabularyFormat};

@@ -339,7 +339,7 @@ fn native_round_trip_is_exact() {
     assert_eq!(back.to_bytes(), bytes);
     assert_eq!(back.fingerprint(), voc.fingerprint());
     let dir = tempfile::tempdir().unwrap();
-    for name in ["voc.tvoc", "voc.bin"] {
+    for name in ["voc.tvv", "voc.TVV"] {
         let path = dir.path().join(name);
         voc.save_any(&path).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), bytes);

@@ -8,10 +8,12 @@
 //! - [`Vocabulary::transform`], [`Vocabulary::transform_with_direct_index`]: descriptors →
 //!   [`BowVector`](crate::bow::BowVector) and [`FeatureVector`](crate::bow::FeatureVector);
 //! - files: the native binary format ([`Vocabulary::load`], the zero-copy
-//!   [`Vocabulary::load_mapped`], [`Vocabulary::save`], see [`io::native`]) and ORB-SLAM's
-//!   `ORBvoc.txt` ([`Vocabulary::import_orbvoc`],
-//!   [`Vocabulary::export_orbvoc`], see [`io::orbvoc`]); [`Vocabulary::load_any`] and
-//!   [`Vocabulary::save_any`] pick by extension.
+//!   [`Vocabulary::load_mapped`], [`Vocabulary::save`], see [`io::native`]), ORB-SLAM's
+//!   `ORBvoc.txt` ([`Vocabulary::import_orbvoc`], [`Vocabulary::export_orbvoc`], see
+//!   [`io::orbvoc`]) and ORB-SLAM3's `.bin` ([`io::orbslam3`]) read and written; DBoW2's
+//!   YAML, DBoW3's and fbow's binaries read; gzip and tar.gz transparently.
+//!   [`Vocabulary::load_any`] detects the format from the content ([`VocabularyFormat`]),
+//!   [`Vocabulary::save_any`] writes by an unambiguous extension (see [`io::any`]).
 //!
 //! In memory the tree is flat and indexed by DBoW2 node id (see the `tree` module): the
 //! descriptors of siblings are contiguous, so a level of the descent reads a few cache lines.
@@ -47,7 +49,6 @@ mod transform;
 pub(crate) mod tree;
 pub mod weighting;
 
-use std::path::Path;
 use std::sync::OnceLock;
 
 use crate::bow::{NodeId, WordId, WordValue};
@@ -56,6 +57,7 @@ use crate::features::Descriptor;
 use crate::progress::Progress;
 use crate::scoring::ScoringType;
 
+pub use io::VocabularyFormat;
 pub use train::TrainParams;
 pub use weighting::WeightingType;
 
@@ -255,31 +257,4 @@ impl Vocabulary {
             .fingerprint
             .get_or_init(|| io::native::fingerprint(self))
     }
-
-    /// Loads a vocabulary file: `ORBvoc.txt` text when the extension is `.txt` (any case),
-    /// the native binary format otherwise.
-    pub fn load_any(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        if is_txt(path) {
-            Self::import_orbvoc(path)
-        } else {
-            Self::load(path)
-        }
-    }
-
-    /// Saves (atomically) as `ORBvoc.txt` text when the extension is `.txt` (any case), in
-    /// the native binary format otherwise.
-    pub fn save_any(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
-        if is_txt(path) {
-            self.export_orbvoc(path)
-        } else {
-            self.save(path)
-        }
-    }
-}
-
-fn is_txt(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("txt"))
 }

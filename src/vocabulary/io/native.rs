@@ -293,7 +293,7 @@ impl Vocabulary {
         Self::from_bytes_named(bytes, "<memory>")
     }
 
-    fn from_bytes_named(bytes: &[u8], src: &str) -> Result<Self> {
+    pub(crate) fn from_bytes_named(bytes: &[u8], src: &str) -> Result<Self> {
         if bytes.len() < HEADER_LEN + CHECKSUM_LEN {
             return Err(Error::format(
                 src,

@@ -147,13 +147,13 @@ fn parse_byte(tok: &[u8]) -> Option<u8> {
     }
 }
 
+/// A token for messages, non-printable bytes escaped (`\x8b`), at most 40 bytes.
 fn show(tok: &[u8]) -> String {
-    let s = String::from_utf8_lossy(&tok[..tok.len().min(40)]);
-    format!("{s:?}")
+    format!("\"{}\"", tok[..tok.len().min(40)].escape_ascii())
 }
 
 /// Parses an `ORBvoc.txt` image; `src` names it in errors.
-fn parse(bytes: &[u8], src: &str) -> Result<Vocabulary> {
+pub(crate) fn parse(bytes: &[u8], src: &str) -> Result<Vocabulary> {
     let at = |line: usize, why: String| Error::format_at(src, format!("line {line}"), why);
     let mut lines = bytes.split(|&c| c == b'\n');
     let header = lines.next().unwrap_or(&[]);
@@ -359,11 +359,11 @@ fn byte_strings() -> Vec<Vec<u8>> {
 }
 
 impl Vocabulary {
-    /// Imports an `ORBvoc.txt` file (module docs of [`orbvoc`](self)).
+    /// Imports an `ORBvoc.txt` file (module docs of [`orbvoc`](self)), also gzip- or
+    /// tar.gz-compressed ([`container`](super::container)); as
+    /// [`load_as`](Self::load_as)`(path, Some(VocabularyFormat::OrbvocText))`.
     pub fn import_orbvoc(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        parse(&bytes, &path.display().to_string())
+        Self::load_as(path, Some(super::VocabularyFormat::OrbvocText))
     }
 
     /// Parses `ORBvoc.txt` content held in memory (errors name `"<memory>"`).
