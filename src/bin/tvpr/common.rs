@@ -13,6 +13,12 @@ use thermal_vpr::preprocess::{
 use thermal_vpr::progress::ProgressEvent;
 use thermal_vpr::{Error, Result, ThermalFrame};
 
+/// A vocabulary format named on the command line (`native`, `orbvoc`, `orbslam3-bin`,
+/// `dbow2-yaml`, `dbow3`, `fbow`).
+pub fn parse_vocab_format(s: &str) -> std::result::Result<thermal_vpr::VocabularyFormat, String> {
+    s.parse().map_err(|e: Error| e.to_string())
+}
+
 /// Expands `--images` arguments: a folder gives its image files (sorted, not recursive), a
 /// pattern with `*`, `?` or `[` is a glob, anything else is taken as one file.
 pub fn expand_images(args: &[PathBuf]) -> Result<Vec<PathBuf>> {

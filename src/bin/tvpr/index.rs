@@ -19,6 +19,9 @@ pub struct Args {
     /// The vocabulary.
     #[arg(long)]
     vocab: PathBuf,
+    /// The vocabulary's format, when its content does not show it (see `vocab convert`).
+    #[arg(long, value_parser = super::common::parse_vocab_format)]
+    vocab_format: Option<thermal_vpr::VocabularyFormat>,
     /// Images to index: folders, glob patterns or files.
     #[arg(long, required = true, num_args = 1..)]
     images: Vec<PathBuf>,
@@ -35,7 +38,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<()> {
     let spec = args.features.spec();
     spec.validate()?;
-    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
+    let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
     let files = expand_images(&args.images)?;
     let direct = match args.direct_index_levels {
         Some(l) => DirectIndex::Levels(l),

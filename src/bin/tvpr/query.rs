@@ -18,6 +18,9 @@ pub struct Args {
     /// The vocabulary the database was built with.
     #[arg(long)]
     vocab: PathBuf,
+    /// The vocabulary's format, when its content does not show it (see `vocab convert`).
+    #[arg(long, value_parser = super::common::parse_vocab_format)]
+    vocab_format: Option<thermal_vpr::VocabularyFormat>,
     /// The database.
     #[arg(long)]
     db: PathBuf,
@@ -40,7 +43,7 @@ struct Hit<'a> {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
+    let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
     let db = Database::load(&args.db, Some(vocabulary.fingerprint()))?;
     let spec = db.pipeline().cloned().ok_or_else(|| {
         Error::format(

@@ -1,10 +1,14 @@
-//! `tvpr vocab info V` and `tvpr vocab convert IN OUT` (native ↔ ORBvoc.txt, by extension).
+//! `tvpr vocab info V` and `tvpr vocab convert IN OUT`: any format thermal-vpr reads (by
+//! content, or `--format`) to native, ORBvoc.txt or ORB-SLAM3 binary (by `--to`, or an
+//! unambiguous extension of OUT).
 
 use std::path::PathBuf;
 
 use clap::Subcommand;
-use thermal_vpr::vocabulary::Vocabulary;
+use thermal_vpr::vocabulary::{Vocabulary, VocabularyFormat};
 use thermal_vpr::{Error, Result};
+
+use super::common::parse_vocab_format;
 
 /// Arguments of `tvpr vocab`.
 #[derive(clap::Args)]
@@ -17,18 +21,32 @@ pub struct Args {
 enum VocabCommand {
     /// Print a vocabulary's parameters and size.
     Info {
-        /// The vocabulary (native or ORBvoc.txt).
+        /// The vocabulary (any format read, see `vocab convert`).
         vocabulary: PathBuf,
+        /// The vocabulary's format, when its content does not show it (as for `convert`).
+        #[arg(long, value_parser = parse_vocab_format)]
+        format: Option<VocabularyFormat>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
     },
-    /// Convert between the native format and ORBvoc.txt (chosen by the `.txt` extension).
+    /// Convert a vocabulary. Reads native, ORBvoc.txt, ORB-SLAM3 .bin, DBoW2 YAML, DBoW3 and
+    /// fbow files, also gzip- or tar.gz-compressed, telling the format from the content.
+    /// Writes native (.tvv), ORBvoc.txt (.txt) or ORB-SLAM3 binary (.bin), chosen by `--to`
+    /// or by OUT's extension.
     Convert {
         /// The vocabulary to read.
         input: PathBuf,
         /// The vocabulary to write.
         output: PathBuf,
+        /// The input's format, when its content does not show it: native, orbvoc,
+        /// orbslam3-bin, dbow2-yaml, dbow3, fbow.
+        #[arg(long, value_parser = parse_vocab_format)]
+        format: Option<VocabularyFormat>,
+        /// The output's format: native, orbvoc or orbslam3-bin (default: by OUT's extension,
+        /// .tvv, .txt or .bin).
+        #[arg(long, value_parser = parse_vocab_format)]
+        to: Option<VocabularyFormat>,
     },
 }
 
@@ -48,8 +66,12 @@ struct Info {
 
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
-        VocabCommand::Info { vocabulary, json } => {
-            let v = Vocabulary::load_any(vocabulary)?;
+        VocabCommand::Info {
+            vocabulary,
+            format,
+            json,
+        } => {
+            let v = Vocabulary::load_as(vocabulary, *format)?;
             let bytes = std::fs::metadata(vocabulary)
                 .map_err(|e| Error::io(vocabulary, e))?
                 .len();
@@ -87,13 +109,43 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Ok(())
         }
-        VocabCommand::Convert { input, output } => {
-            let v = Vocabulary::load_any(input)?;
-            v.save_any(output)?;
+        VocabCommand::Convert {
+            input,
+            output,
+            format,
+            to,
+        } => {
+            let to = match to {
+                Some(f) => *f,
+                None => VocabularyFormat::from_extension(output).ok_or_else(|| {
+                    Error::param(
+                        "to",
+                        format!(
+                            "{}: cannot tell the output format from the extension; use .tvv \
+                             (native), .txt (ORBvoc.txt) or .bin (ORB-SLAM3 binary), or give \
+                             --to native|orbvoc|orbslam3-bin",
+                            output.display()
+                        ),
+                    )
+                })?,
+            };
+            // Checked before reading a possibly large input.
+            if !to.is_writable() {
+                return Err(Error::param(
+                    "to",
+                    format!(
+                        "{} is read, not written; write native, orbvoc or orbslam3-bin",
+                        to.description()
+                    ),
+                ));
+            }
+            let v = Vocabulary::load_as(input, *format)?;
+            v.save_as(output, to)?;
             println!(
-                "{} -> {} ({} words)",
+                "{} -> {} ({}, {} words)",
                 input.display(),
                 output.display(),
+                to.description(),
                 v.word_count()
             );
             Ok(())
