@@ -89,12 +89,11 @@ fn gunzip(bytes: &[u8], src: &str, inside: &str, cap: u64) -> Result<Vec<u8>> {
     if let Err(e) = dec.read_to_end(&mut out) {
         let why = match e.kind() {
             std::io::ErrorKind::UnexpectedEof => "gzip stream ends early (truncated file)".into(),
-            _ => format!("corrupt gzip stream: {e}"),
+            _ => format!("corrupt gzip stream ({e})"),
         };
-        return Err(Error::format_at(
+        return Err(Error::format(
             src,
-            format!("after {} decompressed bytes", out.len()),
-            format!("{why}{inside}"),
+            format!("{why} after {} decompressed bytes{inside}", out.len()),
         ));
     }
     if out.len() as u64 > cap {
