@@ -39,7 +39,7 @@ pub struct Args {
     /// LABEL=SPEC names a row.
     #[arg(long, default_value = "minmax")]
     preprocess: Vec<String>,
-    /// A vocabulary file shared by every row (native format, or ORBvoc.txt by extension).
+    /// A vocabulary file shared by every row (any format `vocab convert` reads, told from the content).
     #[arg(long, conflicts_with = "train_seq")]
     vocab: Option<PathBuf>,
     /// Train one vocabulary per row on these sequences (comma-separated), preprocessed as the

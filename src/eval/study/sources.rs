@@ -77,8 +77,8 @@ impl TrainingSet {
 /// Where each row's vocabulary comes from.
 #[derive(Clone, Debug)]
 pub enum VocabularySource {
-    /// One vocabulary file for every row (native format, or `ORBvoc.txt` by its `.txt`
-    /// extension; see [`Vocabulary::load_any`]).
+    /// One vocabulary file for every row (any format thermal-vpr reads, told from the
+    /// content; see [`Vocabulary::load_any`]).
     File(PathBuf),
     /// One in-memory vocabulary for every row.
     Given(Arc<Vocabulary>),

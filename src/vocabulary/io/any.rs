@@ -4,7 +4,7 @@
 //! Reading ([`Vocabulary::load_any`], [`Vocabulary::from_bytes_any`], and the `_as` forms
 //! that take an explicit [`VocabularyFormat`]):
 //!
-//! 1. gzip and tar layers are removed, whatever the file is called ([`container`](super::container));
+//! 1. gzip and tar layers are removed, whatever the file is called ([`container`]);
 //! 2. the format is detected from the content ([`VocabularyFormat::detect`]), or taken from
 //!    the caller, never from the file name;
 //! 3. the format's importer parses and validates it.

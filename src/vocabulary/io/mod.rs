@@ -10,7 +10,7 @@
 //! | fbow's binary | [`fbow`] | yes | no |
 //!
 //! [`Vocabulary::load_any`](crate::Vocabulary::load_any) reads them all, telling the format
-//! from the content ([`format`]) after removing gzip and tar wrappers ([`container`]);
+//! from the content ([`format`](mod@format)) after removing gzip and tar wrappers ([`container`]);
 //! [`Vocabulary::save_any`](crate::Vocabulary::save_any) writes by an unambiguous extension
 //! (see [`any`]).
 //!
