@@ -36,7 +36,9 @@ fn check(data: &[u8]) {
     assert_eq!(db.to_bytes(fingerprint), data, "the format is canonical");
     for id in db.ids().take(4) {
         let q = db.entry_bow(id).expect("listed entry").clone();
-        let results = db.query(&q, 3, None).expect("a stored vector is a valid query");
+        let results = db
+            .query(&q, 3, None)
+            .expect("a stored vector is a valid query");
         assert!(results.len() <= 3);
     }
 }

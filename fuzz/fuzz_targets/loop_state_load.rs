@@ -14,8 +14,8 @@ use std::sync::{Arc, OnceLock};
 
 use libfuzzer_sys::fuzz_target;
 use thermal_vpr::loop_closure::{KeyframeInput, LoopDetector};
-use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::progress::NoProgress;
+use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Descriptor, KeyPoint};
 
 const HEADER_LEN: usize = 32;
@@ -65,7 +65,10 @@ fn check(data: &[u8]) {
     let once = detector.to_bytes();
     let again = LoopDetector::from_bytes(&once, vocabulary()).expect("a re-encoded state loads");
     assert_eq!(again.to_bytes(), once, "re-encoding is stable");
-    let next = detector.keyframe_ids().last().map_or(0, |i| i.saturating_add(1));
+    let next = detector
+        .keyframe_ids()
+        .last()
+        .map_or(0, |i| i.saturating_add(1));
     let t = detector
         .keyframe_ids()
         .last()
@@ -83,6 +86,8 @@ fn check(data: &[u8]) {
         let _ = detector.detect(next);
     }
     if let Some(first) = detector.keyframe_ids().next() {
-        detector.remove_keyframe(first).expect("a listed keyframe can be removed");
+        detector
+            .remove_keyframe(first)
+            .expect("a listed keyframe can be removed");
     }
 }

@@ -8,9 +8,16 @@ use libfuzzer_sys::fuzz_target;
 use thermal_vpr::{Descriptor, Vocabulary};
 
 fn exercise(voc: &Vocabulary) {
-    let probes = [Descriptor([0; 32]), Descriptor([0xff; 32]), Descriptor([0x5a; 32])];
+    let probes = [
+        Descriptor([0; 32]),
+        Descriptor([0xff; 32]),
+        Descriptor([0x5a; 32]),
+    ];
     let v = voc.transform(&probes);
-    assert!(v.entries().iter().all(|&(w, _)| (w as usize) < voc.word_count()));
+    assert!(v
+        .entries()
+        .iter()
+        .all(|&(w, _)| (w as usize) < voc.word_count()));
     let _ = voc.transform_with_direct_index(&probes, 1);
     let bytes = voc.to_bytes();
     let back = Vocabulary::from_bytes(&bytes).expect("own output loads");

@@ -7,9 +7,16 @@ use thermal_vpr::{Descriptor, Vocabulary};
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(voc) = Vocabulary::from_orbvoc_bytes(data) {
-        let probes = [Descriptor([0; 32]), Descriptor([0xff; 32]), Descriptor([0x0f; 32])];
+        let probes = [
+            Descriptor([0; 32]),
+            Descriptor([0xff; 32]),
+            Descriptor([0x0f; 32]),
+        ];
         let v = voc.transform(&probes);
-        assert!(v.entries().iter().all(|&(w, _)| (w as usize) < voc.word_count()));
+        assert!(v
+            .entries()
+            .iter()
+            .all(|&(w, _)| (w as usize) < voc.word_count()));
         let back = Vocabulary::from_bytes(&voc.to_bytes()).expect("own output loads");
         assert!(back == voc);
         let text = Vocabulary::from_orbvoc_str(&voc.to_orbvoc_string()).expect("own text loads");
