@@ -58,7 +58,7 @@ def test_python_and_cli_give_the_same_answers(tmp_path, tvpr, frame_dir):
     # And the same answer to a query, scores bit for bit.
     for f in files[::3]:
         hits = json.loads(run(tvpr, "query", "--vocab", vocab, "--db", dbfile, f, "--top", "4",
-                              "--json"))
+                              "--json"))["results"]
         ids, scores = p.query(py_db, tv.load_frame(f)[0], top_n=4)
         assert [h["entry"] for h in hits] == ids.tolist()
         assert [h["score"] for h in hits] == scores.tolist()

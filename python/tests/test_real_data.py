@@ -34,11 +34,15 @@ def test_real_frames_match_the_cli_bit_for_bit(tmp_path, tvpr, real_data):
         a, b = cli_db.entry_bow(i), py_db.entry_bow(i)
         assert np.array_equal(a.words, bow.words) and np.array_equal(a.weights, bow.weights)
         assert a == b
-    for f in files[::10]:
-        out = subprocess.run([str(tvpr), "query", "--vocab", str(vocab), "--db", str(dbfile),
-                              str(f), "--top", "5", "--json"], check=True, capture_output=True,
-                             text=True).stdout
-        hits = json.loads(out)
+    # One CLI call for every tenth frame: one JSON line per query, in order.
+    queried = files[::10]
+    out = subprocess.run([str(tvpr), "query", "--vocab", str(vocab), "--db", str(dbfile),
+                          *map(str, queried), "--top", "5", "--json"], check=True,
+                         capture_output=True, text=True).stdout
+    lines = [json.loads(line) for line in out.splitlines()]
+    assert [line["query"] for line in lines] == [str(f) for f in queried]
+    for f, line in zip(queried, lines):
+        hits = line["results"]
         ids, scores = p.query(py_db, tv.load_frame(f)[0], top_n=5)
         assert [h["entry"] for h in hits] == ids.tolist()
         assert [h["score"] for h in hits] == scores.tolist()  # bit for bit

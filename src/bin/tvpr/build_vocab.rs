@@ -9,6 +9,7 @@ use thermal_vpr::pipeline::ImageFiles;
 use thermal_vpr::preprocess::Role;
 use thermal_vpr::scoring::ScoringType;
 use thermal_vpr::vocabulary::{TrainParams, Vocabulary, WeightingType};
+use thermal_vpr::VocabularyFormat;
 use thermal_vpr::{Error, Result};
 
 use super::common::{build_pipeline, check_output, expand_images, Bar, FeatureArgs};
@@ -90,7 +91,7 @@ pub struct Args {
     /// Seed of the clustering (same seed and images give the same file).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// The vocabulary to write (`.txt` = ORBvoc text, anything else = native binary).
+    /// The vocabulary to write: `.tvv` native, `.txt` ORBvoc.txt text, `.bin` ORB-SLAM3 binary.
     #[arg(long)]
     out: PathBuf,
 }
@@ -110,6 +111,16 @@ pub fn run(args: &Args) -> Result<()> {
     spec.validate()?;
     let files = expand_images(&args.images)?;
     check_output(&args.out, files.iter().map(PathBuf::as_path))?;
+    if VocabularyFormat::from_extension(&args.out).is_none() {
+        return Err(Error::param(
+            "out",
+            format!(
+                "{}: the extension names no vocabulary format; use .tvv (native), .txt \
+                 (ORBvoc.txt) or .bin (ORB-SLAM3 binary)",
+                args.out.display()
+            ),
+        ));
+    }
     let t0 = Instant::now();
     let max_pixels = args.features.max_pixels;
     let pipeline = build_pipeline(&spec, &files, max_pixels)?;

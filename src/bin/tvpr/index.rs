@@ -20,6 +20,9 @@ pub struct Args {
     /// The vocabulary.
     #[arg(long)]
     vocab: PathBuf,
+    /// The vocabulary's format, when its content does not show it (see `vocab convert`).
+    #[arg(long, value_parser = super::common::parse_vocab_format)]
+    vocab_format: Option<thermal_vpr::VocabularyFormat>,
     /// Images to index: folders, glob patterns or files.
     #[arg(long, required = true, num_args = 1..)]
     images: Vec<PathBuf>,
@@ -39,7 +42,7 @@ pub fn run(args: &Args) -> Result<()> {
     let files = expand_images(&args.images)?;
     let inputs = std::iter::once(args.vocab.as_path()).chain(files.iter().map(PathBuf::as_path));
     check_output(&args.out, inputs)?;
-    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
+    let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
     let direct = match args.direct_index_levels {
         // DBoW2 takes the root for any level at or above the depth; more is a mistake here.
         Some(l) if l > vocabulary.depth() => {

@@ -35,6 +35,9 @@ pub struct Args {
     /// The vocabulary the database was built with.
     #[arg(long)]
     vocab: PathBuf,
+    /// The vocabulary's format, when its content does not show it (see `vocab convert`).
+    #[arg(long, value_parser = super::common::parse_vocab_format)]
+    vocab_format: Option<thermal_vpr::VocabularyFormat>,
     /// The database.
     #[arg(long)]
     db: PathBuf,
@@ -86,7 +89,7 @@ const CHUNK: usize = 256;
 /// Runs the queries; `Ok(false)` when some image failed (each reported on standard error).
 pub fn run(args: &Args) -> Result<bool> {
     let files = expand_images(&args.images)?;
-    let vocabulary = Arc::new(Vocabulary::load_any(&args.vocab)?);
+    let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
     let db = Database::load(&args.db, Some(vocabulary.fingerprint()))?;
     let spec = db.pipeline().cloned().ok_or_else(|| {
         Error::format(
