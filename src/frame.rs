@@ -13,7 +13,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use image::{DynamicImage, ImageBuffer, ImageReader, Luma};
+use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Luma};
 
 use crate::error::{Error, Result};
 
@@ -91,7 +91,8 @@ impl ThermalFrame {
 
     /// Loads a PNG or TIFF file (format guessed from its contents, not its extension).
     /// Errors name the file: [`Error::Io`] if it cannot be read, [`Error::ImageDecode`] if it is
-    /// truncated or corrupt, [`Error::UnsupportedImage`] for floating-point data.
+    /// truncated or corrupt, [`Error::UnsupportedImage`] if it is not a PNG or TIFF file or
+    /// holds floating-point data.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -108,11 +109,19 @@ impl ThermalFrame {
         let reader = ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| Error::io(name, e))?;
-        if reader.format().is_none() {
-            return Err(Error::UnsupportedImage {
-                path: name.to_path_buf(),
-                reason: "not a PNG or TIFF file".into(),
-            });
+        // Only PNG and TIFF decoders are built in: a file recognised as another format
+        // (its magic bytes: PNM, GIF, …) is as unsupported as an unrecognised one.
+        match reader.format() {
+            Some(ImageFormat::Png | ImageFormat::Tiff) => {}
+            other => {
+                return Err(Error::UnsupportedImage {
+                    path: name.to_path_buf(),
+                    reason: match other {
+                        Some(f) => format!("not a PNG or TIFF file (a {f:?} file)"),
+                        None => "not a PNG or TIFF file".into(),
+                    },
+                })
+            }
         }
         let image = reader.decode().map_err(decode_err)?;
         Self::from_dynamic(image).map_err(|e| match e {
