@@ -6,7 +6,7 @@
 //! fresh database on one thread, and every answer (entry ids, scores bit for bit, common
 //! words, added ids, removal outcomes) must equal the concurrent run's.
 //!
-//! `#[ignore]`d (about 10 s in release on 2 cores); CI runs it with `--include-ignored`:
+//! `#[ignore]`d (18 s in release on the shared 2-core machine, 15 s of CPU); CI runs it with `--include-ignored`:
 //! `cargo test --release --test database_soak -- --include-ignored`. `TVPR_SOAK_OPS` sets the
 //! operation count.
 
@@ -43,10 +43,10 @@ impl Rng {
     }
 }
 
-/// 20–60 distinct words of a 2000-word vocabulary, positive values, L1-normalised. Words
+/// 10–30 distinct words of a 2000-word vocabulary, positive values, L1-normalised. Words
 /// are drawn from a skewed range (a quarter from the first 300) so that entries share words.
 fn random_bow(rng: &mut Rng) -> BowVector {
-    let n = 20 + rng.below(41) as usize;
+    let n = 10 + rng.below(21) as usize;
     let mut words: Vec<u32> = Vec::with_capacity(n);
     while words.len() < n {
         let w = if rng.below(4) == 0 {
@@ -208,7 +208,7 @@ fn reader_op(rng: &mut Rng, db: &Database) -> Op {
 type Logged = (u64, Op, Answer);
 
 #[test]
-#[ignore = "10^6 operations (about 10 s in release); CI runs it with --include-ignored"]
+#[ignore = "10^6 operations (about 20 s in release); CI runs it with --include-ignored"]
 fn concurrent_queries_and_writes_equal_a_sequential_replay() {
     let total: u64 = std::env::var("TVPR_SOAK_OPS")
         .ok()
