@@ -61,8 +61,13 @@ fn random_bow(rng: &mut Rng) -> BowVector {
     words.sort_unstable();
     let values: Vec<f64> = words.iter().map(|_| 0.05 + rng.unit()).collect();
     let sum: f64 = values.iter().sum();
-    BowVector::from_sorted(words.into_iter().zip(values.iter().map(|v| v / sum)).collect())
-        .expect("strictly increasing words, positive values")
+    BowVector::from_sorted(
+        words
+            .into_iter()
+            .zip(values.iter().map(|v| v / sum))
+            .collect(),
+    )
+    .expect("strictly increasing words, positive values")
 }
 
 #[derive(Clone, Debug)]
@@ -326,7 +331,10 @@ fn concurrent_queries_and_writes_equal_a_sequential_replay() {
         mismatches, 0,
         "first mismatch (seq, op, concurrent answer, replayed answer): {first:#?}"
     );
-    assert!(returned > total / 2, "the queries found entries ({returned} results)");
+    assert!(
+        returned > total / 2,
+        "the queries found entries ({returned} results)"
+    );
     assert!(writes > total / 10, "{writes} writes");
     assert_eq!(fresh.len(), final_len);
 }

@@ -23,7 +23,9 @@ fn count(x: u32, y: u32) -> u16 {
 
 fn encode(image: DynamicImage, format: ImageFormat) -> Vec<u8> {
     let mut bytes = Vec::new();
-    image.write_to(&mut Cursor::new(&mut bytes), format).unwrap();
+    image
+        .write_to(&mut Cursor::new(&mut bytes), format)
+        .unwrap();
     bytes
 }
 
@@ -56,7 +58,10 @@ fn png_claiming(w: u32, h: u32) -> Vec<u8> {
     ihdr.extend_from_slice(&h.to_be_bytes());
     ihdr.extend_from_slice(&[16, 0, 0, 0, 0]);
     b.extend(chunk(b"IHDR", &ihdr));
-    b.extend(chunk(b"IDAT", &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]));
+    b.extend(chunk(
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    ));
     b.extend(chunk(b"IEND", &[]));
     b
 }
@@ -72,8 +77,16 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, Result<(u32, u32, u8), &'static str>
     bad_crc[at] ^= 0x01;
     vec![
         ("valid-gray16.png", png16.clone(), Ok((16, 12, 16))),
-        ("valid-gray8.png", encode(gray8(9, 7), ImageFormat::Png), Ok((9, 7, 8))),
-        ("valid-1x1.png", encode(gray16(1, 1), ImageFormat::Png), Ok((1, 1, 16))),
+        (
+            "valid-gray8.png",
+            encode(gray8(9, 7), ImageFormat::Png),
+            Ok((9, 7, 8)),
+        ),
+        (
+            "valid-1x1.png",
+            encode(gray16(1, 1), ImageFormat::Png),
+            Ok((1, 1, 16)),
+        ),
         (
             "valid-graya8.png",
             encode(
@@ -105,7 +118,11 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, Result<(u32, u32, u8), &'static str>
             Ok((4, 3, 16)),
         ),
         ("valid-gray16.tif", tif16.clone(), Ok((16, 12, 16))),
-        ("valid-gray8.tif", encode(gray8(9, 7), ImageFormat::Tiff), Ok((9, 7, 8))),
+        (
+            "valid-gray8.tif",
+            encode(gray8(9, 7), ImageFormat::Tiff),
+            Ok((9, 7, 8)),
+        ),
         (
             "valid-rgb8.tif",
             encode(
@@ -117,11 +134,27 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, Result<(u32, u32, u8), &'static str>
             Ok((6, 5, 8)),
         ),
         ("empty.png", vec![], Err("unsupported")),
-        ("not-an-image.png", b"P5\n2 2\n255\n\0\0\0\0".to_vec(), Err("unsupported")),
-        ("truncated.png", png16[..png16.len() / 2].to_vec(), Err("decode")),
-        ("truncated.tif", tif16[..tif16.len() / 2].to_vec(), Err("decode")),
+        (
+            "not-an-image.png",
+            b"P5\n2 2\n255\n\0\0\0\0".to_vec(),
+            Err("unsupported"),
+        ),
+        (
+            "truncated.png",
+            png16[..png16.len() / 2].to_vec(),
+            Err("decode"),
+        ),
+        (
+            "truncated.tif",
+            tif16[..tif16.len() / 2].to_vec(),
+            Err("decode"),
+        ),
         ("bad-crc.png", bad_crc, Err("decode")),
-        ("huge-claimed-size.png", png_claiming(1 << 20, 1 << 20), Err("decode")),
+        (
+            "huge-claimed-size.png",
+            png_claiming(1 << 20, 1 << 20),
+            Err("decode"),
+        ),
         ("zero-width.png", png_claiming(0, 12), Err("decode")),
         (
             "float.tif",
@@ -147,7 +180,10 @@ fn every_corpus_file_decodes_or_is_refused_with_a_typed_error() {
     on_disk.sort();
     let mut listed: Vec<String> = recipes.iter().map(|r| r.0.to_string()).collect();
     listed.sort();
-    assert_eq!(on_disk, listed, "every corpus file has a recipe, and every recipe a file");
+    assert_eq!(
+        on_disk, listed,
+        "every corpus file has a recipe, and every recipe a file"
+    );
 
     for (name, _, expected) in recipes {
         let path = corpus_dir().join(name);
