@@ -2,7 +2,7 @@
 //! `../checks.rs`.
 //!
 //! Run with `scripts/fuzz vocabulary_native` (or, from the crate root,
-//! `cargo +nightly fuzz run vocabulary_native fuzz/corpus/vocabulary_native tests/corpus/vocabulary`).
+//! `cargo +nightly fuzz run vocabulary_native fuzz/corpus/vocabulary_native tests/corpus/vocabulary/native`).
 #![no_main]
 
 #[allow(dead_code)]

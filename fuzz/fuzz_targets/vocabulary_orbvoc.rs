@@ -2,7 +2,7 @@
 //! `../checks.rs`.
 //!
 //! Run with `scripts/fuzz vocabulary_orbvoc` (or, from the crate root,
-//! `cargo +nightly fuzz run vocabulary_orbvoc fuzz/corpus/vocabulary_orbvoc tests/corpus/vocabulary`).
+//! `cargo +nightly fuzz run vocabulary_orbvoc fuzz/corpus/vocabulary_orbvoc tests/corpus/vocabulary/orbvoc`).
 #![no_main]
 
 #[allow(dead_code)]
