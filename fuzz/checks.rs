@@ -20,8 +20,11 @@ use thermal_vpr::progress::NoProgress;
 use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
 use thermal_vpr::{Database, Descriptor, KeyPoint, Pipeline, PipelineSpec, ThermalFrame};
 
+/// What a target does with one input.
+pub type Check = fn(&[u8]);
+
 /// The targets: name (as in `Cargo.toml` and `fuzz/corpus/<name>/`) and check.
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Check)] = &[
     ("database_load", database_load),
     ("vocabulary_native", vocabulary_native),
     ("vocabulary_orbvoc", vocabulary_orbvoc),

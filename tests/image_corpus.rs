@@ -66,9 +66,12 @@ fn png_claiming(w: u32, h: u32) -> Vec<u8> {
     b
 }
 
-/// (file name, recipe, expected (width, height, bit depth) for valid files, else the error
-/// kind: "decode" or "unsupported").
-fn recipes() -> Vec<(&'static str, Vec<u8>, Result<(u32, u32, u8), &'static str>)> {
+/// What a file must give: (width, height, bit depth) for a valid file, else the error kind,
+/// "decode" or "unsupported".
+type Expected = Result<(u32, u32, u8), &'static str>;
+
+/// (file name, recipe, what it must give).
+fn recipes() -> Vec<(&'static str, Vec<u8>, Expected)> {
     let png16 = encode(gray16(16, 12), ImageFormat::Png);
     let tif16 = encode(gray16(16, 12), ImageFormat::Tiff);
     let mut bad_crc = png16.clone();
