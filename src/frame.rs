@@ -13,7 +13,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use image::{DynamicImage, ImageBuffer, ImageReader, Luma};
+use image::{DynamicImage, ImageBuffer, ImageFormat, ImageReader, Luma};
 
 use crate::error::{Error, Result};
 
@@ -97,7 +97,8 @@ impl ThermalFrame {
 
     /// Loads a PNG or TIFF file (format guessed from its contents, not its extension).
     /// Errors name the file: [`Error::Io`] if it cannot be read, [`Error::ImageDecode`] if it is
-    /// truncated or corrupt, [`Error::UnsupportedImage`] for floating-point data.
+    /// truncated or corrupt, [`Error::UnsupportedImage`] if it is not a PNG or TIFF file or
+    /// holds floating-point data.
     ///
     /// An image declaring more than [`DEFAULT_MAX_PIXELS`] pixels is refused before it is
     /// decoded ([`Error::UnsupportedImage`]); [`load_limited`](Self::load_limited) takes
@@ -134,13 +135,18 @@ impl ThermalFrame {
             let reader = ImageReader::new(Cursor::new(bytes))
                 .with_guessed_format()
                 .map_err(|e| Error::io(name, e))?;
-            if reader.format().is_none() {
-                return Err(Error::UnsupportedImage {
+            // Only PNG and TIFF decoders are built in: a file recognised as another format
+            // (its magic bytes: PNM, GIF, …) is as unsupported as an unrecognised one.
+            match reader.format() {
+                Some(ImageFormat::Png | ImageFormat::Tiff) => Ok(reader),
+                other => Err(Error::UnsupportedImage {
                     path: name.to_path_buf(),
-                    reason: "not a PNG or TIFF file".into(),
-                });
+                    reason: match other {
+                        Some(f) => format!("not a PNG or TIFF file (a {f:?} file)"),
+                        None => "not a PNG or TIFF file".into(),
+                    },
+                }),
             }
-            Ok(reader)
         };
         let (w, h) = open()?.into_dimensions().map_err(decode_err)?;
         let pixels = u64::from(w) * u64::from(h);
