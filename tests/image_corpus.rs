@@ -153,10 +153,11 @@ fn recipes() -> Vec<(&'static str, Vec<u8>, Expected)> {
             Err("decode"),
         ),
         ("bad-crc.png", bad_crc, Err("decode")),
+        // Refused by the pixel limit (`DEFAULT_MAX_PIXELS`) before anything is decoded.
         (
             "huge-claimed-size.png",
             png_claiming(1 << 20, 1 << 20),
-            Err("decode"),
+            Err("unsupported"),
         ),
         ("zero-width.png", png_claiming(0, 12), Err("decode")),
         (
