@@ -29,8 +29,31 @@ pub type WordValue = f64;
 
 /// A sparse bag-of-words vector: `(word id, value)` pairs, sorted by strictly increasing word
 /// id, with no zero values.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+///
+/// Serialised (serde) as its list of pairs. Deserialising checks what
+/// [`from_sorted`](Self::from_sorted) checks, and also that every value is finite (no
+/// transform produces NaN or ±∞, and they would poison every score): a hostile or corrupt
+/// input is a deserialiser error, never a vector that breaks the invariant.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct BowVector(Vec<(WordId, WordValue)>);
+
+impl<'de> serde::Deserialize<'de> for BowVector {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        /// The serialised form (the derived one of `BowVector`), before it is checked.
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "BowVector")]
+        struct Raw(Vec<(WordId, WordValue)>);
+        let Raw(entries) = Raw::deserialize(deserializer)?;
+        if let Some(&(word, value)) = entries.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(serde::de::Error::custom(format!(
+                "BowVector: word {word} has the non-finite value {value}"
+            )));
+        }
+        BowVector::from_sorted(entries).ok_or_else(|| {
+            serde::de::Error::custom("BowVector: word ids are not strictly increasing")
+        })
+    }
+}
 
 impl BowVector {
     /// An empty vector.
@@ -110,8 +133,25 @@ impl BowVector {
 /// (into the image's feature list) of the features whose path passes through it; sorted by
 /// node id, each index list ascending. Used to restrict feature matching to features that
 /// share a node (DBoW2's `FeatureVector`, ORB-SLAM's `SearchByBoW`).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+///
+/// Serialised (serde) as its list of `(node, features)` entries. Deserialising applies
+/// [`check`](Self::check): an entry list that breaks the invariant is a deserialiser error.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct FeatureVector(Vec<(NodeId, Vec<u32>)>);
+
+impl<'de> serde::Deserialize<'de> for FeatureVector {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        /// The serialised form (the derived one of `FeatureVector`), before it is checked.
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "FeatureVector")]
+        struct Raw(Vec<(NodeId, Vec<u32>)>);
+        let Raw(entries) = Raw::deserialize(deserializer)?;
+        let fv = FeatureVector(entries);
+        fv.check()
+            .map_err(|reason| serde::de::Error::custom(format!("FeatureVector: {reason}")))?;
+        Ok(fv)
+    }
+}
 
 impl FeatureVector {
     /// An empty direct index.
@@ -215,5 +255,28 @@ mod tests {
         let f = FeatureVector::from_pairs(vec![(7, 3), (2, 1), (7, 0)]);
         assert_eq!(f.get(7), Some(&[0u32, 3][..]));
         assert_eq!(f.len(), 2);
+    }
+
+    #[test]
+    fn deserialisation_checks_the_invariants() {
+        let v: BowVector = serde_json::from_str("[[2, 0.5], [5, 0.25]]").unwrap();
+        assert_eq!(v.entries(), &[(2, 0.5), (5, 0.25)]);
+        assert_eq!(serde_json::to_string(&v).unwrap(), "[[2,0.5],[5,0.25]]");
+        for json in ["[[5, 0.5], [2, 0.5]]", "[[2, 0.5], [2, 0.5]]"] {
+            let err = serde_json::from_str::<BowVector>(json).unwrap_err();
+            assert!(err.to_string().contains("BowVector"), "{json}: {err}");
+        }
+        let f: FeatureVector = serde_json::from_str("[[4, [0]], [5, [1, 2]]]").unwrap();
+        assert_eq!(f, FeatureVector::from_pairs(vec![(5, 2), (4, 0), (5, 1)]));
+        for json in [
+            "[[9,[1]],[4,[2]]]", // nodes out of order
+            "[[5,[]]]",          // a node without features
+            "[[5,[2,1]]]",       // features out of order
+            "[[5,[1,1]]]",       // a feature twice
+            "[[4,[1]],[5,[1]]]", // a feature under two nodes
+        ] {
+            let err = serde_json::from_str::<FeatureVector>(json).unwrap_err();
+            assert!(err.to_string().contains("FeatureVector"), "{json}: {err}");
+        }
     }
 }

@@ -63,6 +63,7 @@ pub const MIN_COMMON_WORDS: u32 = 5;
 
 /// One query result.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct QueryResult {
     /// The entry.
     pub entry: EntryId,
@@ -100,6 +101,7 @@ pub(super) fn l1_query_value(q: f64) -> f32 {
 
 /// The answer of [`Database::query_at_least`].
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ThresholdedResults {
     /// The best entries at least as good as the threshold, best first, at most
     /// `max_results` of them.

@@ -247,15 +247,14 @@ fn remove_everything_then_add() {
 fn direct_indexes_that_break_the_invariant_are_refused_and_valid_ones_round_trip() {
     let mut db = Database::new(ScoringType::L1, 10, DirectIndex::Levels(1)).unwrap();
     let bow = BowVector::from_sorted(vec![(3, 0.5), (7, 0.5)]).unwrap();
-    // Only deserialisation can build these; each would be saved and then refused on load.
-    for json in [
-        "[[9,[1]],[4,[2]]]", // nodes out of order
-        "[[5,[]]]",          // a node without features
-        "[[5,[2,1]]]",       // features out of order
-        "[[5,[1,1]]]",       // a feature twice
-        "[[4,[1]],[5,[1]]]", // a feature under two nodes
+    // from_pairs of pairs that are not a transform's paths builds these; each would be saved
+    // and then refused on load. (Deserialisation refuses them, and the other breaks of the
+    // invariant, itself: see bow.rs.)
+    for pairs in [
+        vec![(5, 1), (5, 1)], // a feature twice
+        vec![(4, 1), (5, 1)], // a feature under two nodes
     ] {
-        let fv: FeatureVector = serde_json::from_str(json).unwrap();
+        let fv = FeatureVector::from_pairs(pairs.clone());
         assert!(
             matches!(
                 db.add(bow.clone(), Some(fv)),
@@ -264,9 +263,9 @@ fn direct_indexes_that_break_the_invariant_are_refused_and_valid_ones_round_trip
                     ..
                 })
             ),
-            "{json}"
+            "{pairs:?}"
         );
-        assert!(db.is_empty(), "{json}: the database changed");
+        assert!(db.is_empty(), "{pairs:?}: the database changed");
     }
     let good = FeatureVector::from_pairs(vec![(5, 2), (4, 0), (5, 1)]);
     good.check().unwrap();
@@ -296,11 +295,8 @@ fn an_l1_score_of_zero_is_positive_zero_and_meets_a_zero_threshold() {
 fn invalid_vectors_are_typed_errors() {
     let mut db = Database::new(ScoringType::L1, 10, DirectIndex::None).unwrap();
     let bad_id = BowVector::from_sorted(vec![(3, 0.5), (10, 0.5)]).unwrap();
-    // A BowVector can only be unsorted through deserialisation.
-    let unsorted: BowVector = serde_json::from_str("[[5, 0.5], [2, 0.5]]").unwrap();
     let cases = [
         bad_id,
-        unsorted,
         BowVector::from_sorted(vec![(1, f64::NAN)]).unwrap(),
         BowVector::from_sorted(vec![(1, f64::INFINITY)]).unwrap(),
         BowVector::from_sorted(vec![(1, 0.0)]).unwrap(),

@@ -28,6 +28,62 @@ impl std::fmt::Debug for Descriptor {
     }
 }
 
+/// With the `serde` feature: serialised as its 32 bytes (`serialize_bytes`: a length and the
+/// bytes in bincode, an array of numbers in JSON); deserialising refuses any other length.
+#[cfg(feature = "serde")]
+impl serde::Serialize for Descriptor {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_bytes(&self.0)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Descriptor {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        /// Accepts bytes (bincode, other binary formats) or a sequence of numbers (JSON).
+        struct Bytes;
+        impl<'de> serde::de::Visitor<'de> for Bytes {
+            type Value = Descriptor;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "{DESCRIPTOR_BYTES} bytes")
+            }
+            fn visit_bytes<E: serde::de::Error>(
+                self,
+                v: &[u8],
+            ) -> std::result::Result<Descriptor, E> {
+                Descriptor::from_slice(v).map_err(E::custom)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Descriptor, A::Error> {
+                let mut bytes = [0u8; DESCRIPTOR_BYTES];
+                let mut got = 0usize;
+                while let Some(b) = seq.next_element::<u8>()? {
+                    if got == DESCRIPTOR_BYTES {
+                        // Counting the rest would read a hostile length to its end.
+                        return Err(serde::de::Error::custom(format!(
+                            "a descriptor has {DESCRIPTOR_BYTES} bytes, got more"
+                        )));
+                    }
+                    bytes[got] = b;
+                    got += 1;
+                }
+                if got != DESCRIPTOR_BYTES {
+                    return Err(serde::de::Error::invalid_length(got, &self));
+                }
+                Ok(Descriptor(bytes))
+            }
+        }
+        deserializer.deserialize_bytes(Bytes)
+    }
+}
+
 impl Descriptor {
     /// A descriptor from a byte slice; fails with [`Error::DescriptorLength`] unless it is
     /// exactly 32 bytes long.

@@ -63,7 +63,11 @@ use matching::MatchSide;
 use tracks::PreviousMatches;
 
 /// A verified loop: the query keyframe, the old keyframe it closes on, and the evidence.
+///
+/// With the `serde` feature: serialised as a struct of its fields; deserialising refuses
+/// `inliers` of another length than `matches` and an `inlier_count` that does not count them.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct LoopCandidate {
     /// The keyframe that was queried (the newer one).
     pub query_id: KeyframeId,
@@ -86,6 +90,54 @@ pub struct LoopCandidate {
     pub model: GeometricModel,
 }
 
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for LoopCandidate {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        /// The serialised form (the derived one of `LoopCandidate`), before it is checked.
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "LoopCandidate", deny_unknown_fields)]
+        struct Raw {
+            query_id: KeyframeId,
+            match_id: KeyframeId,
+            score: f64,
+            normalised_score: Option<f64>,
+            group_score: f64,
+            matches: Vec<(u32, u32)>,
+            inliers: Vec<bool>,
+            inlier_count: usize,
+            model: GeometricModel,
+        }
+        let r = Raw::deserialize(deserializer)?;
+        if r.inliers.len() != r.matches.len() {
+            return Err(serde::de::Error::custom(format!(
+                "LoopCandidate: {} inlier flags for {} matches",
+                r.inliers.len(),
+                r.matches.len()
+            )));
+        }
+        let counted = r.inliers.iter().filter(|&&i| i).count();
+        if counted != r.inlier_count {
+            return Err(serde::de::Error::custom(format!(
+                "LoopCandidate: inlier_count is {} but {counted} matches are inliers",
+                r.inlier_count
+            )));
+        }
+        Ok(LoopCandidate {
+            query_id: r.query_id,
+            match_id: r.match_id,
+            score: r.score,
+            normalised_score: r.normalised_score,
+            group_score: r.group_score,
+            matches: r.matches,
+            inliers: r.inliers,
+            inlier_count: r.inlier_count,
+            model: r.model,
+        })
+    }
+}
+
 impl LoopCandidate {
     /// The inlier matches (query feature index, matched feature index).
     pub fn inlier_matches(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
@@ -99,6 +151,7 @@ impl LoopCandidate {
 /// Why a detection gave a loop or not (DLoopDetector's `DetectionStatus`, extended to the
 /// covisibility strategy).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum DetectionStatus {
     /// A loop was found and verified.
     LoopDetected,
@@ -121,7 +174,11 @@ pub enum DetectionStatus {
 }
 
 /// The full outcome of a detection.
+///
+/// With the `serde` feature: serialised as a struct of its fields; deserialising refuses a
+/// `candidate` without [`DetectionStatus::LoopDetected`] and that status without one.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Detection {
     /// Why there is or is not a loop.
     pub status: DetectionStatus,
@@ -130,6 +187,39 @@ pub struct Detection {
     /// The best old keyframe found before the consistency and geometric checks, if any (for
     /// diagnostics).
     pub best_match: Option<KeyframeId>,
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Detection {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        /// The serialised form (the derived one of `Detection`), before it is checked.
+        #[derive(serde::Deserialize)]
+        #[serde(rename = "Detection", deny_unknown_fields)]
+        struct Raw {
+            status: DetectionStatus,
+            candidate: Option<LoopCandidate>,
+            best_match: Option<KeyframeId>,
+        }
+        let r = Raw::deserialize(deserializer)?;
+        if r.candidate.is_some() != (r.status == DetectionStatus::LoopDetected) {
+            return Err(serde::de::Error::custom(format!(
+                "Detection: status {:?} {} a candidate",
+                r.status,
+                if r.candidate.is_some() {
+                    "with"
+                } else {
+                    "without"
+                }
+            )));
+        }
+        Ok(Detection {
+            status: r.status,
+            candidate: r.candidate,
+            best_match: r.best_match,
+        })
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
