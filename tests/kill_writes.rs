@@ -129,7 +129,9 @@ fn build_vocab_and_index_survive_sigkill() {
     let frames = dir.path().join("frames");
     std::fs::create_dir(&frames).unwrap();
     for i in 0..12 {
-        frame(i).save_png16(frames.join(format!("{i:02}.png"))).unwrap();
+        frame(i)
+            .save_png16(frames.join(format!("{i:02}.png")))
+            .unwrap();
     }
     let work = dir.path().join("work");
     std::fs::create_dir(&work).unwrap();
@@ -175,7 +177,9 @@ fn build_vocab_and_index_survive_sigkill() {
             .args(images.iter().map(|p| s(p)));
         c
     };
-    let all: Vec<PathBuf> = (0..12).map(|i| frames.join(format!("{i:02}.png"))).collect();
+    let all: Vec<PathBuf> = (0..12)
+        .map(|i| frames.join(format!("{i:02}.png")))
+        .collect();
     run_ok(&mut index(&all[..6], &reference.join("old.tvdb")));
     let full = run_ok(&mut index(&all, &reference.join("new.tvdb")));
     let old = std::fs::read(reference.join("old.tvdb")).unwrap();
