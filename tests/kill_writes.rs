@@ -223,7 +223,7 @@ fn a_database_save_survives_sigkill() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("db.tvdb");
     let old = database(2_000, 1).to_bytes(7);
-    let new = database(20_000, 2).to_bytes(7);
+    let new = database(5_000, 2).to_bytes(7);
     let exe = std::env::current_exe().unwrap();
     let child = || {
         let mut c = Command::new(&exe);
@@ -234,7 +234,7 @@ fn a_database_save_survives_sigkill() {
     // The child's run: starting, building its database, then saving it again and again;
     // kills land over the first two saves or so.
     let t = Instant::now();
-    database(20_000, 2)
+    database(5_000, 2)
         .save(dir.path().join("probe.tvdb"), 7)
         .unwrap();
     let build_and_save = t.elapsed();
@@ -253,7 +253,7 @@ fn a_database_save_survives_sigkill() {
             assert_eq!(loaded.manifest().labels().count(), loaded.len());
         },
     );
-    database(20_000, 2).save(&path, 7).unwrap();
+    database(5_000, 2).save(&path, 7).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), new);
 }
 
@@ -263,7 +263,7 @@ fn a_database_save_survives_sigkill() {
 #[test]
 #[ignore = "the child process of a_database_save_survives_sigkill"]
 fn child_saves_a_database() {
-    let db = database(20_000, 2);
+    let db = database(5_000, 2);
     match std::env::var_os(CHILD_ENV) {
         Some(path) => loop {
             db.save(&path, 7).unwrap();

@@ -687,3 +687,16 @@ fn round_trips_reproduce_scores_for_every_scoring() {
         }
     }
 }
+
+/// The bytes the `thermal-vpr-vocab` crate ships (for crates.io users without a clone) load as
+/// the repository's vocabulary file, with the fingerprint its docs state.
+#[test]
+fn the_vocabulary_crate_ships_the_repository_vocabulary() {
+    let shipped = thermal_vpr::Vocabulary::from_bytes(thermal_vpr_vocab::THERMAL_K10L5).unwrap();
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/vocab/thermal-k10L5.tvv");
+    assert_eq!(shipped, thermal_vpr::Vocabulary::load(file).unwrap());
+    assert_eq!(
+        format!("{:016x}", shipped.fingerprint()),
+        "90aa57812f440bd5"
+    );
+}
