@@ -325,11 +325,19 @@ impl PreprocessSpec {
                 least_squares,
             }) => {
                 let reference = Arc::new(ThermalFrame::load(path)?);
-                if *least_squares {
-                    Arc::new(ShinAffine::least_squares(reference)?)
+                let built = if *least_squares {
+                    ShinAffine::least_squares(reference)
                 } else {
-                    Arc::new(ShinAffine::shin_slope(reference)?)
-                }
+                    ShinAffine::shin_slope(reference)
+                };
+                // The reference's own problems name it (a flat frame, ...).
+                Arc::new(built.map_err(|e| match e {
+                    Error::InvalidParameter { name, reason } => Error::param(
+                        name,
+                        format!("Shin reference {}: {reason}", path.display()),
+                    ),
+                    other => other,
+                })?)
             }
             Self::Translator { .. } => {
                 return Err(Error::param(

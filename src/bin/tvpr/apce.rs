@@ -50,7 +50,25 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let pairs: Vec<(GrayImage, GrayImage)> = pairs_paths
         .par_iter()
-        .map(|(s, t)| Ok((load_8bit(s)?, load_8bit(t)?)))
+        .map(|(s, t)| {
+            let (a, b) = (load_8bit(s)?, load_8bit(t)?);
+            // Named here: the APCE itself only knows the images.
+            if a.dimensions() != b.dimensions() {
+                return Err(Error::param(
+                    "translated",
+                    format!(
+                        "{} is {}x{} but its translation {} is {}x{}",
+                        s.display(),
+                        a.width(),
+                        a.height(),
+                        t.display(),
+                        b.width(),
+                        b.height()
+                    ),
+                ));
+            }
+            Ok((a, b))
+        })
         .collect::<Result<_>>()?;
     let result = apce(&pairs)?;
     if args.json {
