@@ -332,10 +332,9 @@ impl PreprocessSpec {
                 };
                 // The reference's own problems name it (a flat frame, ...).
                 Arc::new(built.map_err(|e| match e {
-                    Error::InvalidParameter { name, reason } => Error::param(
-                        name,
-                        format!("Shin reference {}: {reason}", path.display()),
-                    ),
+                    Error::InvalidParameter { name, reason } => {
+                        Error::param(name, format!("Shin reference {}: {reason}", path.display()))
+                    }
                     other => other,
                 })?)
             }
