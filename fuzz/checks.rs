@@ -91,21 +91,34 @@ pub fn vocabulary_native(data: &[u8]) {
     }
 }
 
+/// Descriptors a loaded vocabulary transforms in every vocabulary target (the native one
+/// uses 0x5a instead of 0x0f as its third).
+const PROBES: [Descriptor; 3] = [
+    Descriptor([0; 32]),
+    Descriptor([0xff; 32]),
+    Descriptor([0x0f; 32]),
+];
+
+/// What every loaded vocabulary must do: transform `probes` into word ids below its word
+/// count, and load back equal from its own native bytes.
+fn transforms_and_round_trips(voc: &Vocabulary, probes: &[Descriptor]) {
+    let v = voc.transform(probes);
+    assert!(v
+        .entries()
+        .iter()
+        .all(|&(w, _)| (w as usize) < voc.word_count()));
+    let back = Vocabulary::from_bytes(&voc.to_bytes()).expect("own output loads");
+    assert!(back == *voc);
+}
+
 fn exercise_vocabulary(voc: &Vocabulary) {
     let probes = [
         Descriptor([0; 32]),
         Descriptor([0xff; 32]),
         Descriptor([0x5a; 32]),
     ];
-    let v = voc.transform(&probes);
-    assert!(v
-        .entries()
-        .iter()
-        .all(|&(w, _)| (w as usize) < voc.word_count()));
+    transforms_and_round_trips(voc, &probes);
     let _ = voc.transform_with_direct_index(&probes, 1);
-    let bytes = voc.to_bytes();
-    let back = Vocabulary::from_bytes(&bytes).expect("own output loads");
-    assert!(back == *voc);
     let text = voc.to_orbvoc_string();
     if voc.k() <= 20 && voc.depth() <= 10 {
         let t = Vocabulary::from_orbvoc_str(&text).expect("own ORBvoc output loads");
@@ -120,18 +133,7 @@ fn exercise_vocabulary(voc: &Vocabulary) {
 /// and survive native and text round trips.
 pub fn vocabulary_orbvoc(data: &[u8]) {
     if let Ok(voc) = Vocabulary::from_orbvoc_bytes(data) {
-        let probes = [
-            Descriptor([0; 32]),
-            Descriptor([0xff; 32]),
-            Descriptor([0x0f; 32]),
-        ];
-        let v = voc.transform(&probes);
-        assert!(v
-            .entries()
-            .iter()
-            .all(|&(w, _)| (w as usize) < voc.word_count()));
-        let back = Vocabulary::from_bytes(&voc.to_bytes()).expect("own output loads");
-        assert!(back == voc);
+        transforms_and_round_trips(&voc, &PROBES);
         let text = Vocabulary::from_orbvoc_str(&voc.to_orbvoc_string()).expect("own text loads");
         assert!(text == voc);
     }
@@ -297,18 +299,7 @@ pub fn vocabulary_any(data: &[u8]) {
         .chain(forced)
         .flatten()
     {
-        let probes = [
-            Descriptor([0; 32]),
-            Descriptor([0xff; 32]),
-            Descriptor([0x0f; 32]),
-        ];
-        let v = voc.transform(&probes);
-        assert!(v
-            .entries()
-            .iter()
-            .all(|&(w, _)| (w as usize) < voc.word_count()));
-        let back = Vocabulary::from_bytes(&voc.to_bytes()).expect("own output loads");
-        assert!(back == voc);
+        transforms_and_round_trips(&voc, &PROBES);
         let bin = Vocabulary::from_bytes_any(&voc.to_orbslam3_bin_bytes()).expect("own .bin loads");
         assert_eq!(bin.word_nodes(), voc.word_nodes());
     }

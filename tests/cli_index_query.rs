@@ -4,49 +4,16 @@
 //! query uses; a database without a manifest pipeline, or queried with another vocabulary, is
 //! refused with a message.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 use thermal_vpr::database::Database;
 use thermal_vpr::pipeline::{ExtractorKind, PipelineSpec, SelectionMode};
 use thermal_vpr::ThermalFrame;
 
-/// 4×4-pixel blocks of hashed intensity, another pattern per `seed` (plenty of corners).
-fn frame(seed: u64) -> ThermalFrame {
-    let (w, h) = (160u32, 128u32);
-    let counts = (0..w * h)
-        .map(|i| {
-            let z = (((i % w) / 4) as u64) | (((i / w) / 4) as u64) << 16 | seed << 32;
-            let z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-            let z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-            (3000 + (z >> 52) % 2000) as u16
-        })
-        .collect();
-    ThermalFrame::new(w, h, 14, counts).unwrap()
-}
+#[path = "common/cli.rs"]
+mod cli;
 
-fn tvpr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tvpr"))
-        .args(args)
-        .output()
-        .expect("run tvpr")
-}
-
-/// `tvpr args`, which must succeed (its standard error is the failure message).
-fn tvpr_ok(args: &[&str]) -> std::process::Output {
-    let out = tvpr(args);
-    assert!(
-        out.status.success(),
-        "tvpr {}: {}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use cli::{s, textured_frame as frame, tvpr, tvpr_ok};
 
 #[test]
 fn build_vocab_index_and_query_agree() {

@@ -5,20 +5,14 @@
 //! before any work, each message naming the user's path or flag.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use thermal_vpr::ThermalFrame;
 
-fn tvpr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tvpr"))
-        .args(args)
-        .output()
-        .expect("run tvpr")
-}
+#[path = "common/cli.rs"]
+mod cli;
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use cli::{s, tvpr};
 
 /// The command must fail, and its message must contain every one of `needles`.
 fn fails_naming(args: &[&str], needles: &[&str]) -> String {

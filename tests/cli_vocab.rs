@@ -4,41 +4,21 @@
 //! choices; errors name the path given.
 
 use std::io::Write;
-use std::path::Path;
-use std::process::Command;
 
 use thermal_vpr::progress::NoProgress;
 use thermal_vpr::vocabulary::{TrainParams, Vocabulary, VocabularyFormat};
 use thermal_vpr::Descriptor;
 
-fn tvpr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_tvpr"))
-        .args(args)
-        .output()
-        .expect("run tvpr")
-}
+#[path = "common/cli.rs"]
+mod cli;
 
-/// `tvpr args`, which must succeed (its standard error is the failure message).
-fn tvpr_ok(args: &[&str]) -> std::process::Output {
-    let out = tvpr(args);
-    assert!(
-        out.status.success(),
-        "tvpr {}: {}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use cli::{s, tvpr, tvpr_ok};
 
 /// `tvpr args`, which must fail; its standard error.
 fn tvpr_err(args: &[&str]) -> String {
     let out = tvpr(args);
     assert!(!out.status.success(), "tvpr {} succeeded", args.join(" "));
     String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 fn vocabulary() -> Vocabulary {

@@ -14,7 +14,12 @@ use std::time::{Duration, Instant};
 use thermal_vpr::bow::{BowVector, Normalisation};
 use thermal_vpr::database::Database;
 use thermal_vpr::scoring::ScoringType;
-use thermal_vpr::{DirectIndex, ThermalFrame, Vocabulary};
+use thermal_vpr::{DirectIndex, Vocabulary};
+
+#[path = "common/cli.rs"]
+mod cli;
+
+use cli::{s, textured_frame as frame};
 
 /// Kills per command.
 const TRIALS: usize = 20;
@@ -39,24 +44,6 @@ impl Rng {
     fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// A textured 14-bit frame, another pattern per `seed`.
-fn frame(seed: u64) -> ThermalFrame {
-    let (w, h) = (160u32, 128u32);
-    let counts = (0..w * h)
-        .map(|i| {
-            let z = (((i % w) / 4) as u64) | (((i / w) / 4) as u64) << 16 | seed << 32;
-            let z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-            let z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-            (3000 + (z >> 52) % 2000) as u16
-        })
-        .collect();
-    ThermalFrame::new(w, h, 14, counts).unwrap()
 }
 
 /// The names in `dir`, sorted.
