@@ -111,7 +111,7 @@ pub fn run(args: &Args) -> Result<()> {
     spec.validate()?;
     let files = expand_images(&args.images)?;
     check_output(&args.out, files.iter().map(PathBuf::as_path))?;
-    if VocabularyFormat::from_extension(&args.out).is_none() {
+    let Some(format) = VocabularyFormat::from_extension(&args.out) else {
         return Err(Error::param(
             "out",
             format!(
@@ -120,7 +120,7 @@ pub fn run(args: &Args) -> Result<()> {
                 args.out.display()
             ),
         ));
-    }
+    };
     let t0 = Instant::now();
     let max_pixels = args.features.max_pixels;
     let pipeline = build_pipeline(&spec, &files, max_pixels)?;
@@ -146,7 +146,7 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish();
     let vocabulary = vocabulary?;
     let t2 = Instant::now();
-    vocabulary.save_any(&args.out)?;
+    vocabulary.save_as(&args.out, format)?;
     println!(
         "{}: k={} L={} {} words, {} nodes from {} descriptors of {} images \
          (extraction {:.1} s, training {:.1} s)",
