@@ -10,7 +10,7 @@
 //! (`common::native_drive`), queried three times over (300 queries per iteration), top 5.
 //!
 //! Run: `cargo bench --bench cli_query` (needs the drive frames, found through
-//! `$THERMAL_VPR_DATA` or `../shared/data`). Prints the ratio of the two medians' throughput.
+//! `$THERMAL_VPR_DATA` or `../shared/data`). Prints the median ratio of alternating pairs.
 
 mod common;
 
@@ -82,32 +82,68 @@ fn bench(c: &mut Criterion) {
     group.bench_function("tvpr_query", |b| b.iter(cli));
     group.finish();
 
-    // The ratio from medians of alternating runs (criterion's own estimates are in its report).
-    let mut lib = Vec::new();
-    let mut cmd = Vec::new();
-    for _ in 0..5 {
-        let t = Instant::now();
+    // The ratio, from alternating pairs: the machine is shared and its speed drifts by tens
+    // of percent within a minute, so each pair (the library's batch, then the command's, back
+    // to back) gives one ratio, and the median of the pairs' ratios is the figure. The CPU
+    // time of each side (this process's for the library, the child's for the command) is
+    // less sensitive to the drift than the wall time and is printed beside it.
+    let mut walls = Vec::new();
+    let mut cpus = Vec::new();
+    let (mut lib_wall, mut cmd_wall) = (Vec::new(), Vec::new());
+    for _ in 0..PAIRS {
+        let (t, c) = (Instant::now(), cpu_seconds(libc::RUSAGE_SELF));
         library();
-        lib.push(t.elapsed().as_secs_f64());
-        let t = Instant::now();
+        let (l, lc) = (
+            t.elapsed().as_secs_f64(),
+            cpu_seconds(libc::RUSAGE_SELF) - c,
+        );
+        let (t, c) = (Instant::now(), cpu_seconds(libc::RUSAGE_CHILDREN));
         cli();
-        cmd.push(t.elapsed().as_secs_f64());
+        let (m, mc) = (
+            t.elapsed().as_secs_f64(),
+            cpu_seconds(libc::RUSAGE_CHILDREN) - c,
+        );
+        walls.push(l / m);
+        cpus.push(lc / mc);
+        lib_wall.push(l);
+        cmd_wall.push(m);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (l, m) = (median(&mut lib), median(&mut cmd));
+    let (l, m) = (median(&mut lib_wall), median(&mut cmd_wall));
+    let (ratio, cpu_ratio) = (median(&mut walls), median(&mut cpus));
     println!(
-        "batch of {} queries: library {:.3} s ({:.0} queries/s), tvpr query {:.3} s \
-         ({:.0} queries/s): the command's throughput is {:.3}x the library's (target >= 0.9)",
+        "batch of {} queries, {PAIRS} alternating pairs: library {:.3} s ({:.0} queries/s), \
+         tvpr query {:.3} s ({:.0} queries/s) (medians); the command's throughput is \
+         {ratio:.3}x the library's (median of the pairs' wall-time ratios; range {:.3} to \
+         {:.3}; target >= 0.9); CPU time ratio {cpu_ratio:.3}",
         queries.len(),
         l,
         queries.len() as f64 / l,
         m,
         queries.len() as f64 / m,
-        l / m
+        walls[0],
+        walls[walls.len() - 1],
     );
+}
+
+/// Alternating (library, command) pairs for the printed ratio.
+const PAIRS: usize = 15;
+
+/// User + system CPU seconds of `who` (`RUSAGE_SELF` or `RUSAGE_CHILDREN`, the waited-for
+/// children).
+fn cpu_seconds(who: libc::c_int) -> f64 {
+    // SAFETY: getrusage writes a `rusage` into the pointer it is given; zeroed is a valid
+    // value of that plain C struct.
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        libc::getrusage(who, &mut usage);
+        usage
+    };
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    seconds(usage.ru_utime) + seconds(usage.ru_stime)
 }
 
 criterion_group!(benches, bench);

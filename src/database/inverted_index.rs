@@ -338,16 +338,6 @@ impl InvertedIndex {
         }) as usize
     }
 
-    /// Reserves room for exactly `additional` more postings of `word` when its list is sparse
-    /// (a list that turns dense drops that buffer; a dense one grows by slot, not posting).
-    pub fn reserve(&mut self, word: WordId, additional: usize) {
-        let i = self.list_index(word);
-        let list = &mut self.lists[i];
-        if list.dense.is_empty() {
-            list.postings.reserve_exact(additional);
-        }
-    }
-
     /// Appends the postings of one entry: `(word, value)` for each of its words, all at
     /// `slot`, which must be greater than every slot already in the lists (entries are added
     /// in increasing slot order).
@@ -365,6 +355,88 @@ impl InvertedIndex {
             self.lists[i as usize].push(slot, value);
         }
         self.postings += words.len();
+    }
+
+    /// Appends the postings of consecutive entries: `entries[k]`'s `(word, value)` pairs at
+    /// slot `first_slot + k`, each value stored as `value(v)`, with `first_slot` greater
+    /// than every slot already in the lists. The lists end as [`push_entry`](Self::push_entry)
+    /// of each entry in turn leaves them, posting for posting (each list receives the same
+    /// pushes in the same order), but they are filled word by word: whole entries are taken
+    /// in batches of about [`EXTEND_BATCH`] postings, each batch is sorted by word with a
+    /// stable radix sort (slots stay increasing within a word), and each word's run is
+    /// pushed into its list at once. Entry by entry, every posting costs a hash lookup and
+    /// a cache miss into a list somewhere in memory; word by word, one per word and batch.
+    ///
+    /// A list filled by one batch is sized exactly; one that grows across batches grows
+    /// geometrically, and is shrunk to its size at the end.
+    pub fn extend<'a>(
+        &mut self,
+        first_slot: Slot,
+        entries: impl IntoIterator<Item = &'a [(WordId, f64)]>,
+        value: impl Fn(f64) -> f32,
+    ) {
+        self.extend_in_batches(first_slot, entries, value, EXTEND_BATCH);
+    }
+
+    /// [`extend`](Self::extend) with batches of about `batch_postings` postings.
+    fn extend_in_batches<'a>(
+        &mut self,
+        first_slot: Slot,
+        entries: impl IntoIterator<Item = &'a [(WordId, f64)]>,
+        value: impl Fn(f64) -> f32,
+        batch_postings: usize,
+    ) {
+        let mut entries = entries.into_iter().peekable();
+        let mut batch: Vec<SlotPosting> = Vec::new();
+        let mut scratch: Vec<SlotPosting> = Vec::new();
+        let mut slot = first_slot;
+        let mut batches = 0usize;
+        // With more than one batch: the lists that received postings, shrunk at the end.
+        let mut touched: Vec<bool> = Vec::new();
+        while entries.peek().is_some() {
+            batch.clear();
+            // Whole entries, at least one, while they fit.
+            while let Some(words) =
+                entries.next_if(|w| batch.is_empty() || batch.len() + w.len() <= batch_postings)
+            {
+                batch.extend(words.iter().map(|&(word, v)| SlotPosting {
+                    word,
+                    slot,
+                    value: value(v),
+                }));
+                slot += 1;
+            }
+            sort_by_word(&mut batch, &mut scratch);
+            let exact = batches == 0 && entries.peek().is_none();
+            // Room for the words of the batch up front: the list table and the word map grow
+            // once, not by doubling (rehashing and moving the lists each time).
+            let words = batch.chunk_by(|a, b| a.word == b.word).count();
+            self.lists.reserve(words);
+            self.words.reserve(words);
+            for run in batch.chunk_by(|a, b| a.word == b.word) {
+                let i = self.list_index(run[0].word);
+                let list = &mut self.lists[i];
+                if list.dense.is_empty() {
+                    if exact {
+                        list.postings.reserve_exact(run.len());
+                    } else {
+                        list.postings.reserve(run.len());
+                        if touched.len() <= i {
+                            touched.resize(i + 1, false);
+                        }
+                        touched[i] = true;
+                    }
+                }
+                for p in run {
+                    list.push(p.slot, p.value);
+                }
+            }
+            self.postings += batch.len();
+            batches += 1;
+        }
+        for (list, _) in self.lists.iter_mut().zip(touched).filter(|(_, t)| *t) {
+            list.postings.shrink_to_fit();
+        }
     }
 
     /// Appends a posting; `slot` must be greater than every slot already in the list (the
@@ -400,6 +472,49 @@ impl InvertedIndex {
             *i != u32::MAX
         });
         self.postings = postings;
+    }
+}
+
+/// Postings sorted per batch by [`InvertedIndex::extend`]: about 1 M, so that the batch and
+/// the radix sort's second buffer (12 bytes a posting each) stay within the last-level cache.
+const EXTEND_BATCH: usize = 1 << 20;
+
+/// A posting of [`InvertedIndex::extend`]'s batch, with its word and whole slot.
+#[derive(Clone, Copy, Debug, Default)]
+struct SlotPosting {
+    word: WordId,
+    slot: Slot,
+    value: f32,
+}
+
+/// Stable least-significant-digit radix sort of `items` by word id, in two 16-bit digits
+/// (the high one skipped when every id is below 2¹⁶), with `scratch` as the second buffer.
+fn sort_by_word(items: &mut Vec<SlotPosting>, scratch: &mut Vec<SlotPosting>) {
+    let max = items.iter().map(|p| p.word).max().unwrap_or(0);
+    let mut counts = vec![0usize; 1 << 16];
+    for shift in [0u32, 16] {
+        if shift > 0 && max >> shift == 0 {
+            break;
+        }
+        let digit = |p: &SlotPosting| ((p.word >> shift) & 0xFFFF) as usize;
+        counts.fill(0);
+        for p in items.iter() {
+            counts[digit(p)] += 1;
+        }
+        let mut start = 0;
+        for c in &mut counts {
+            let n = *c;
+            *c = start;
+            start += n;
+        }
+        scratch.clear();
+        scratch.resize(items.len(), SlotPosting::default());
+        for p in items.iter() {
+            let at = &mut counts[digit(p)];
+            scratch[*at] = *p;
+            *at += 1;
+        }
+        std::mem::swap(items, scratch);
     }
 }
 
@@ -573,6 +688,80 @@ mod tests {
                 .map(|&s| (s as usize, Posting::new(0, s as f32 + 0.5).value()))
                 .collect();
             assert_eq!(got, want, "limit {limit:?}");
+        }
+    }
+
+    #[test]
+    fn extend_builds_the_lists_entry_by_entry_pushes_build() {
+        // Entries of random words over a small vocabulary (so that some lists turn dense,
+        // and some turn sparse again) and a few ids above 2^16 (the radix sort's second
+        // digit), added to an index that already holds entries, in one batch and in many:
+        // every list must equal the one push_entry builds, posting for posting.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let value = |v: f64| if v > 0.9 { -(v as f32) } else { v as f32 };
+        let entries: Vec<Vec<(WordId, f64)>> = (0..3000)
+            .map(|k| {
+                let mut words: Vec<WordId> = (0..(next() % 40) as usize)
+                    .map(|_| match next() % 10 {
+                        0 => 70_000 + (next() % 5) as WordId,
+                        1..=3 => (next() % 4) as WordId,
+                        _ => (next() % 3000) as WordId,
+                    })
+                    .collect();
+                // Word 5000 is in every entry at first, then in few: dense, then sparse again.
+                if k < 1200 || next() % 10 == 0 {
+                    words.push(5000);
+                }
+                // Word 1 is in nine entries of ten: dense.
+                if next() % 10 != 0 {
+                    words.push(1);
+                }
+                words.sort_unstable();
+                words.dedup();
+                words
+                    .into_iter()
+                    .map(|w| (w, (next() % 1000) as f64 * 1e-3 + 1e-3))
+                    .collect()
+            })
+            .collect();
+        let (before, after) = entries.split_at(700);
+        let mut want = InvertedIndex::default();
+        for (slot, e) in (0..).zip(&entries) {
+            let values: Vec<_> = e.iter().map(|&(w, v)| (w, value(v))).collect();
+            want.push_entry(&values, slot);
+        }
+        for batch in [usize::MAX, 1, 37, 5000] {
+            let mut got = InvertedIndex::default();
+            got.extend_in_batches(0, before.iter().map(|e| &e[..]), value, batch);
+            got.extend_in_batches(700, after.iter().map(|e| &e[..]), value, batch);
+            assert_eq!(got.postings(), want.postings(), "batch {batch}");
+            assert_eq!(got.lists.len(), want.lists.len());
+            for (&word, &i) in &want.words {
+                let (a, b) = (
+                    &got.lists[got.words[&word] as usize],
+                    &want.lists[i as usize],
+                );
+                assert_eq!(a.pairs().collect::<Vec<_>>(), b.pairs().collect::<Vec<_>>());
+                assert_eq!(a.dense().is_some(), b.dense().is_some(), "word {word}");
+                assert_eq!((a.len(), a.has_negative()), (b.len(), b.has_negative()));
+                assert_eq!(a.more, b.more, "word {word}");
+                // Exact sizes, but for the list that was dense (rebuilt by pushes).
+                if word != 5000 {
+                    assert_eq!(a.postings.capacity(), a.postings.len(), "word {word}");
+                }
+            }
+            let w = &got.lists[got.words[&5000] as usize];
+            assert!(
+                w.dense().is_none() && w.len() > DENSE_MIN,
+                "word 5000 dense, then not"
+            );
+            assert!(got.lists_dense() > 0);
         }
     }
 

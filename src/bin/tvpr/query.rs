@@ -138,6 +138,10 @@ pub fn run(args: &Args) -> Result<bool> {
             files.len()
         );
     }
+    // The process ends after this: freeing the database's posting lists one by one (a heap
+    // block per word) and the vocabulary's nodes would only delay the exit.
+    std::mem::forget(pipeline);
+    std::mem::forget(db);
     Ok(failed == 0)
 }
 
