@@ -195,6 +195,26 @@ fn dbow3(v: &Vocabulary) -> Vec<u8> {
     o
 }
 
+/// DBoW3 `toStream(…, compressed = true)`: the uncompressed image's payload (after the
+/// 13-byte header) as QuickLZ packets of at most `chunk` bytes (DBoW3 writes 10,000), after
+/// a `u32` packet count; the header's flag is 1.
+fn dbow3_compressed(v: &Vocabulary, level3: bool, chunk: usize) -> Vec<u8> {
+    let plain = dbow3(v);
+    let mut o = plain[..13].to_vec();
+    o[8] = 1;
+    let packets: Vec<&[u8]> = plain[13..].chunks(chunk).collect();
+    o.extend_from_slice(&(packets.len() as u32).to_le_bytes());
+    for p in packets {
+        let level = if level3 {
+            quicklz::CompressionLevel::Lvl3
+        } else {
+            quicklz::CompressionLevel::Lvl1
+        };
+        o.extend_from_slice(&quicklz::compress(p, level));
+    }
+    o
+}
+
 /// fbow `toStream`: one block per internal node, blocks in reverse id order after the root
 /// (any order is valid; this one differs from the node order on purpose).
 fn fbow(v: &Vocabulary) -> Vec<u8> {
@@ -263,6 +283,12 @@ fn images(v: &Vocabulary) -> Vec<(&'static str, VocabularyFormat, Vec<u8>)> {
         ("dbow2-yaml", F::Dbow2Yaml, dbow2_yaml(v, false)),
         ("dbow3-yaml", F::Dbow2Yaml, dbow2_yaml(v, true)),
         ("dbow3", F::Dbow3, dbow3(v)),
+        (
+            "dbow3-quicklz1",
+            F::Dbow3,
+            dbow3_compressed(v, false, 10_000),
+        ),
+        ("dbow3-quicklz3", F::Dbow3, dbow3_compressed(v, true, 100)),
         ("fbow", F::Fbow, fbow(v)),
     ]
 }
@@ -528,9 +554,20 @@ fn errors_name_the_path_and_say_what_the_file_is() {
     // Recognised but unsupported.
     let p = write("voc.zip", b"PK\x03\x04\x14\x00\x00\x00rest");
     assert!(load_err(&p).contains("zip archive"));
+    // An uncompressed file flagged as compressed: its payload is no QuickLZ packet list.
     let mut d3 = dbow3(&trained());
     d3[8] = 1;
     assert!(load_err(&write("c.dbow3", &d3)).contains("QuickLZ"));
+    // A packet of more than DBoW3's 10,000 bytes (its reader's buffer) is refused.
+    let mut big = dbow3(&trained())[..13].to_vec();
+    big[8] = 1;
+    big.extend_from_slice(&1u32.to_le_bytes());
+    big.extend_from_slice(&quicklz::compress(
+        &[0; 10_001],
+        quicklz::CompressionLevel::Lvl1,
+    ));
+    let m = load_err(&write("big.dbow3", &big));
+    assert!(m.contains("QuickLZ packet 0 of 1"), "{m}");
     let mut d3 = dbow3(&trained());
     d3[13 + 16 + 24..13 + 16 + 28].copy_from_slice(&5i32.to_le_bytes());
     let m = load_err(&write("float.dbow3", &d3));

@@ -13,8 +13,7 @@
 //! arrays into place. Errors name the path given (and the archive member, if any); content
 //! that is no vocabulary gets an error listing the formats tried and the first bytes in hex
 //! (never the raw bytes); a thermal-vpr database is named as such; recognised but
-//! unsupported content (a zip archive, non-ORB descriptors, DBoW3's compressed payload) says
-//! so.
+//! unsupported content (a zip archive, non-ORB descriptors) says so.
 //!
 //! Writing ([`Vocabulary::save_any`], [`Vocabulary::save_as`], [`Vocabulary::to_bytes_as`]):
 //! native, `ORBvoc.txt` text or ORB-SLAM3 binary, chosen by the caller or by an unambiguous

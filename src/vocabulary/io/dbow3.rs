@@ -17,8 +17,8 @@
 //!
 //! For ORB a node is 60 bytes (cols = 32, rows = 1, cvType = 0 = `CV_8U`). Other descriptor
 //! types are recognised and refused as unsupported (thermal-vpr's tree holds 32-byte binary
-//! descriptors), as are **compressed files**: DBoW3's QuickLZ payload is not implemented
-//! here; re-save with `voc.save(name, false)` or as `.yml.gz`. Counts are checked against the
+//! descriptors). A compressed file (DBoW3's default `save`) holds the payload as QuickLZ
+//! packets ([`decompress`], with the `quicklz` crate). Counts are checked against the
 //! remaining bytes before anything is allocated, the file must end after the word list, and
 //! the tree goes through the same validation as the other imports (`builder`).
 
@@ -73,6 +73,65 @@ impl Reader<'_> {
     }
 }
 
+/// Payload bytes per QuickLZ packet in DBoW3's compressed files (its `chunkSize`; its reader
+/// decompresses each packet into a buffer of this size, so no valid file has larger ones).
+const CHUNK: u32 = 10_000;
+
+/// The uncompressed file image of a compressed DBoW3 file (`bytes`, flag 1): the 13-byte
+/// header, then the payload DBoW3's `toStream` compressed. After the header come a `u32`
+/// packet count and that many QuickLZ 1.5.0 packets (levels 1 and 3 are read; DBoW3's
+/// bundled `quicklz.h` uses level 1, without a streaming buffer, so every packet stands
+/// alone), each holding at most [`CHUNK`] payload bytes; a packet's length is in its own
+/// header (byte 0 bit 1: a 9-byte header with `u32` compressed and decompressed sizes, else
+/// a 3-byte one with `u8` sizes). The file must end after the last packet.
+fn decompress(bytes: &[u8], src: &str) -> Result<Vec<u8>> {
+    let bad = |at: usize, why: String| Error::format_at(src, format!("byte {at}"), why);
+    let mut r = Reader {
+        b: bytes,
+        pos: HEADER_LEN,
+        src,
+    };
+    let packets = r.u32("the packet count")? as usize;
+    // Every packet takes at least a 3-byte header.
+    if packets > r.remaining() / 3 {
+        return Err(bad(
+            HEADER_LEN,
+            format!(
+                "{packets} QuickLZ packets cannot fit in the {} bytes left (truncated?)",
+                r.remaining()
+            ),
+        ));
+    }
+    let mut plain = Vec::with_capacity(HEADER_LEN + packets.min(1 << 16) * CHUNK as usize);
+    plain.extend_from_slice(&bytes[..HEADER_LEN]);
+    for k in 0..packets {
+        let at = r.pos;
+        let flags = r.take(1, "a QuickLZ packet header")?[0];
+        let len = if flags & 2 != 0 {
+            let head = r.take(8, "a QuickLZ packet header")?;
+            u32::from_le_bytes(head[..4].try_into().expect("4")) as usize
+        } else {
+            r.take(2, "a QuickLZ packet header")?[0] as usize
+        };
+        r.pos = at;
+        let packet = r.take(len, &format!("QuickLZ packet {k} of {packets}"))?;
+        let chunk = quicklz::decompress(&mut std::io::Cursor::new(packet), CHUNK).map_err(|e| {
+            bad(
+                at,
+                format!("QuickLZ packet {k} of {packets} does not decompress: {e}"),
+            )
+        })?;
+        plain.extend_from_slice(&chunk);
+    }
+    if r.remaining() != 0 {
+        return Err(bad(
+            r.pos,
+            format!("{} bytes after the last QuickLZ packet", r.remaining()),
+        ));
+    }
+    Ok(plain)
+}
+
 /// Parses a DBoW3 binary image; `src` names it in errors.
 pub(crate) fn parse(bytes: &[u8], src: &str) -> Result<Vocabulary> {
     let bad = |at: usize, why: String| Error::format_at(src, format!("byte {at}"), why);
@@ -91,12 +150,9 @@ pub(crate) fn parse(bytes: &[u8], src: &str) -> Result<Vocabulary> {
         return Err(bad(8, format!("compressed flag {compressed}, not 0 or 1")));
     }
     if compressed == 1 {
-        return Err(bad(
-            8,
-            "a QuickLZ-compressed DBoW3 vocabulary (DBoW3's default `save`): not supported; \
-             re-save it uncompressed with `voc.save(name, false)`, or as .yml.gz"
-                .into(),
-        ));
+        let mut plain = decompress(bytes, src)?;
+        plain[8] = 0;
+        return parse(&plain, &format!("{src} (decompressed)"));
     }
     debug_assert_eq!(r.pos, HEADER_LEN);
     let at = r.pos;

@@ -6,7 +6,7 @@
 //! | ORB-SLAM's `ORBvoc.txt` text (DBoW2 `saveToTextFile` / `loadFromTextFile`) | [`orbvoc`] | yes | yes |
 //! | ORB-SLAM3's binary `.bin` (`saveToBinaryFile` / `loadFromBinaryFile`) | [`orbslam3`] | yes | yes |
 //! | DBoW2's OpenCV YAML `.yml` / `.yml.gz` (DBoW3's YAML too) | [`dbow2_yaml`] | yes | no |
-//! | DBoW3's binary (uncompressed) | [`dbow3`] | yes | no |
+//! | DBoW3's binary, plain or QuickLZ-compressed | [`dbow3`] | yes | no |
 //! | fbow's binary | [`fbow`] | yes | no |
 //!
 //! [`Vocabulary::load_any`](crate::Vocabulary::load_any) reads them all, telling the format
