@@ -7,6 +7,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use thermal_vpr::features::Descriptor;
 use thermal_vpr::vocabulary::{TrainParams, Vocabulary};
+use thermal_vpr::VocabularyFormat;
 
 use crate::arrays::{descriptors_from_array, vec_to_array};
 use crate::bow::{PyBowVector, PyFeatureVector};
@@ -15,26 +16,17 @@ use crate::parse;
 use crate::progress::PyProgress;
 
 /// A vocabulary tree of k branches and L levels, with a weight per word, scored with one of
-/// DBoW2's scorings. Train one from your descriptors, or load the native format
-/// (`.tvv`) or ORB-SLAM's `ORBvoc.txt`.
+/// DBoW2's scorings. Train one from your descriptors, or load one in any of the field's
+/// formats (native `.tvv`, `ORBvoc.txt`, ORB-SLAM3 `.bin`, DBoW2 YAML, DBoW3, fbow).
 #[pyclass(name = "Vocabulary", module = "thermal_vpr", frozen)]
 pub struct PyVocabulary {
     pub(crate) inner: Arc<Vocabulary>,
 }
 
-/// `"native"`, `"orbvoc"` or `None` (by extension: `.txt` is ORBvoc text).
-fn txt_format(format: Option<&str>, path: &std::path::Path) -> PyResult<bool> {
-    match format {
-        None => Ok(path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("txt"))),
-        Some("native") => Ok(false),
-        Some("orbvoc") | Some("orbvoc.txt") => Ok(true),
-        Some(f) => Err(invalid(
-            "format",
-            format!("{f:?}: expected \"native\" or \"orbvoc\""),
-        )),
-    }
+/// A vocabulary format by name ([`VocabularyFormat`]'s names in any case, and the aliases
+/// its `FromStr` takes: `txt`, `bin`, `yaml`, ...), or `None`.
+fn parse_format(format: Option<&str>) -> PyResult<Option<VocabularyFormat>> {
+    format.map(str::parse).transpose().or_raise()
 }
 
 #[pymethods]
@@ -85,38 +77,32 @@ impl PyVocabulary {
         })
     }
 
-    /// Loads a vocabulary: ORB-SLAM's `ORBvoc.txt` text when `format` is `"orbvoc"` (or,
-    /// left out, when the extension is `.txt`), the native binary format otherwise.
+    /// Loads a vocabulary in any format of the field, told by its content, never by the
+    /// file name: the native format (`.tvv`), ORB-SLAM's `ORBvoc.txt`, ORB-SLAM3's binary
+    /// `.bin`, DBoW2's YAML, DBoW3's binary (uncompressed) and fbow's binary, each also
+    /// inside gzip (`.gz`), tar or `.tar.gz`. `format` (`"native"`, `"orbvoc"`,
+    /// `"orbslam3-bin"`, `"dbow2-yaml"`, `"dbow3"`, `"fbow"`) reads it as that format instead,
+    /// for content that does not show its format.
     #[staticmethod]
     #[pyo3(signature = (path, format = None))]
     fn load(py: Python<'_>, path: PathBuf, format: Option<&str>) -> PyResult<Self> {
-        let txt = txt_format(format, &path)?;
+        let format = parse_format(format)?;
         let v = py
-            .detach(|| {
-                if txt {
-                    Vocabulary::import_orbvoc(&path)
-                } else {
-                    Vocabulary::load(&path)
-                }
-            })
+            .detach(|| Vocabulary::load_as(&path, format))
             .or_raise()?;
         Ok(Self { inner: Arc::new(v) })
     }
 
-    /// Saves atomically (a temporary file, then a rename): `ORBvoc.txt` text when `format`
-    /// is `"orbvoc"` (or, left out, when the extension is `.txt`), the native binary format
-    /// otherwise.
+    /// Saves atomically (a temporary file, then a rename) in `format`: `"native"`,
+    /// `"orbvoc"` (ORBvoc.txt text) or `"orbslam3-bin"` (ORB-SLAM3's binary). Left out, the
+    /// extension decides where it names one of them (`.tvv`, `.txt`, `.bin`), and any other
+    /// name gets the native format.
     #[pyo3(signature = (path, format = None))]
     fn save(&self, py: Python<'_>, path: PathBuf, format: Option<&str>) -> PyResult<()> {
-        let txt = txt_format(format, &path)?;
-        py.detach(|| {
-            if txt {
-                self.inner.export_orbvoc(&path)
-            } else {
-                self.inner.save(&path)
-            }
-        })
-        .or_raise()
+        let format = parse_format(format)?
+            .or_else(|| VocabularyFormat::from_extension(&path))
+            .unwrap_or(VocabularyFormat::Native);
+        py.detach(|| self.inner.save_as(&path, format)).or_raise()
     }
 
     /// The BoW vector of an image's descriptors (`(N, 32) uint8`) and its feature vector at

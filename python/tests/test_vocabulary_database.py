@@ -1,5 +1,8 @@
 """Vocabulary and Database: training, transform, queries, round trips and hostile files."""
 
+import gzip
+import tarfile
+
 import numpy as np
 import pytest
 
@@ -69,14 +72,58 @@ def test_transform(vocabulary, frames):
         tv.BowVector(words[::-1].copy(), weights)
 
 
-@pytest.mark.parametrize("name,fmt", [("v.tvv", None), ("v.txt", None), ("v.bin", "orbvoc")])
-def test_vocabulary_round_trips(tmp_path, vocabulary, frames, name, fmt):
+# (file name, format given to save and load, the file's first bytes: TVPRVOC for native,
+# "K L " for ORBvoc text, None for ORB-SLAM3's binary, which has no magic)
+ROUND_TRIPS = [
+    ("v.tvv", None, b"TVPRVOC"),
+    ("v.txt", None, "text"),
+    ("v.bin", None, None),
+    ("v.bin", "orbvoc", "text"),
+    ("v.voc", None, b"TVPRVOC"),  # a name that names no format: native
+    ("v.dat", "ORBSLAM3-BIN", None),
+]
+
+
+@pytest.mark.parametrize("name,fmt,start", ROUND_TRIPS)
+def test_vocabulary_round_trips(tmp_path, vocabulary, frames, name, fmt, start):
     path = tmp_path / name
     vocabulary.save(path, format=fmt)
-    loaded = tv.Vocabulary.load(path, format=fmt)
-    assert loaded.fingerprint == vocabulary.fingerprint
+    data = path.read_bytes()
+    if start == "text":
+        start = f"{vocabulary.k} {vocabulary.L} ".encode()
+    if start is None:
+        assert not data.startswith(b"TVPR") and not data[:1].isdigit(), (name, data[:16])
+    else:
+        assert data.startswith(start), (name, data[:16])
     d = descriptors_of(frames[:1])[0]
-    assert loaded.bow(d) == vocabulary.bow(d)
+    # Read back as the format given, and as the content shows it (whatever the name), also
+    # gzipped and inside a tar.gz.
+    tarred = tmp_path / "archive.tar.gz"
+    with tarfile.open(tarred, "w:gz") as t:
+        t.add(path, arcname="inside/" + name)
+    gzipped = tmp_path / "renamed.txt"
+    gzipped.write_bytes(gzip.compress(data))
+    for source, f in [(path, fmt), (path, None), (gzipped, None), (tarred, None)]:
+        loaded = tv.Vocabulary.load(source, format=f)
+        if start is None:
+            # ORB-SLAM3's binary stores the weights as f32: the same tree, rounded weights.
+            rounded = vocabulary.word_weights.astype(np.float32).astype(np.float64)
+            assert np.array_equal(loaded.word_weights, rounded), (name, source, f)
+            assert np.array_equal(loaded.quantise(d), vocabulary.quantise(d))
+        else:
+            assert loaded.fingerprint == vocabulary.fingerprint, (name, source, f)
+            assert loaded.bow(d) == vocabulary.bow(d)
+
+
+def test_vocabulary_formats_that_are_read_only_or_unknown(tmp_path, vocabulary):
+    for fmt in ["dbow2-yaml", "dbow3", "fbow"]:
+        with pytest.raises(ValueError, match="read, not written"):
+            vocabulary.save(tmp_path / "v.yml", format=fmt)
+        assert not (tmp_path / "v.yml").exists()
+    with pytest.raises(ValueError, match="unknown vocabulary format"):
+        vocabulary.save(tmp_path / "v.tvv", format="yuml")
+    with pytest.raises(ValueError, match="unknown vocabulary format"):
+        tv.Vocabulary.load(tmp_path / "v.tvv", format="yuml")
 
 
 def test_hostile_vocabulary_files(tmp_path, vocabulary):
@@ -99,8 +146,11 @@ def test_hostile_vocabulary_files(tmp_path, vocabulary):
     with pytest.raises(tv.FileError) as e:
         tv.Vocabulary.load(tmp_path / "missing.tvv")
     assert e.value.errno == 2 and e.value.filename == str(tmp_path / "missing.tvv")
-    with pytest.raises(ValueError):
+    # A native file read as DBoW2 YAML is a corrupt YAML file.
+    with pytest.raises(tv.CorruptFileError):
         tv.Vocabulary.load(good, format="yaml")
+    with pytest.raises(ValueError):
+        tv.Vocabulary.load(good, format="yuml")
     # A failed save leaves nothing behind and does not touch what is there.
     with pytest.raises(tv.FileError):
         vocabulary.save(tmp_path / "no" / "such" / "dir" / "v.tvv")
