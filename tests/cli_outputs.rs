@@ -316,3 +316,36 @@ fn png_declaring(w: u32, h: u32) -> Vec<u8> {
     chunk(&mut png, b"IEND", &[]);
     png
 }
+
+#[test]
+fn a_closed_standard_output_ends_the_command_quietly() {
+    // `tvpr vocab info V | head -0`: standard output is a pipe whose reading end is already
+    // closed, so the first line written meets EPIPE. The command must end as `cat` does, by
+    // SIGPIPE, not panic in `println!` (exit status 101 and a "panicked" message).
+    use std::os::unix::process::ExitStatusExt;
+    let vocab = Path::new(env!("CARGO_MANIFEST_DIR")).join("vocab/thermal-k10L5.tvv");
+    for args in [
+        vec!["vocab", "info", s(&vocab)],
+        vec!["--help"],
+        vec!["--version"],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_tvpr"))
+            .args(&args)
+            .stdout(writer)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "tvpr {}: {err}", args.join(" "));
+        assert!(
+            out.status.signal() == Some(libc::SIGPIPE) || out.status.success(),
+            "tvpr {}: {:?}, {err}",
+            args.join(" "),
+            out.status
+        );
+        if args[0] == "vocab" {
+            assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{err}");
+        }
+    }
+}

@@ -38,11 +38,12 @@ enum Command {
     Preprocess(preprocess::Args),
     /// Train a vocabulary on the ORB descriptors of a set of images.
     BuildVocab(build_vocab::Args),
-    /// Inspect or convert a vocabulary (native binary ↔ ORBvoc.txt).
+    /// Inspect or convert a vocabulary (native, ORBvoc.txt, ORB-SLAM3 .bin; DBoW2, DBoW3 and
+    /// fbow read).
     Vocab(vocab::Args),
     /// Build a keyframe database from images.
     Index(index::Args),
-    /// Query a database with an image.
+    /// Query a database with images (files, folders or globs), one line per image.
     Query(query::Args),
     /// APCE (edge consistency) between original frames and their translations.
     Apce(apce::Args),
@@ -62,6 +63,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Extract(args) => extract::run(&args),
@@ -88,5 +90,18 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Lets a closed standard output end the process as it ends `cat` or `grep` (`tvpr vocab info
+/// V | head`): Rust programs start with SIGPIPE ignored, so a write to a closed pipe is an
+/// error, which `println!` turns into a panic. With the default action restored, the kernel
+/// ends the process at that write, silently (exit status 141 in a shell).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread is started;
+    // no handler runs Rust code.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
