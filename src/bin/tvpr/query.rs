@@ -2,8 +2,8 @@
 //! best-matching entries of a database for each query image, described with the pipeline
 //! options the database's manifest records.
 //!
-//! The vocabulary and the database are loaded once; the images are described and queried in
-//! parallel (one image per thread at a time, as [`Database::query_batch`] does), in chunks so
+//! The vocabulary and the database are loaded once (while the other threads decode the first
+//! images); the images are described and queried in parallel (one image per thread at a time, as [`Database::query_batch`] does), in chunks so
 //! that memory stays bounded whatever the number of images, and one line per image is printed
 //! in the order given:
 //! - text: `IMAGE  #ENTRY SCORE LABEL | #ENTRY SCORE LABEL | ...`;
@@ -82,6 +82,9 @@ struct JsonLine<'a> {
     results: Vec<JsonHit<'a>>,
 }
 
+/// Images decoded per thread while the vocabulary and the database load.
+const PREFETCH: usize = 8;
+
 /// Images described and queried per chunk: enough to keep every thread busy, few enough that
 /// the answers of a chunk are printed soon and memory stays bounded.
 const CHUNK: usize = 256;
@@ -89,8 +92,25 @@ const CHUNK: usize = 256;
 /// Runs the queries; `Ok(false)` when some image failed (each reported on standard error).
 pub fn run(args: &Args) -> Result<bool> {
     let files = expand_images(&args.images)?;
-    let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
-    let db = Database::load(&args.db, Some(vocabulary.fingerprint()))?;
+    // The first images are decoded while the vocabulary and the database load (one thread,
+    // about 20 ms for a 100-entry database), on the threads that would otherwise wait.
+    let ahead = files.len().min(PREFETCH * rayon::current_num_threads());
+    let (loaded, decoded) = rayon::join(
+        || -> Result<(Arc<Vocabulary>, Database)> {
+            let vocabulary = Arc::new(Vocabulary::load_as(&args.vocab, args.vocab_format)?);
+            let db = Database::load(&args.db, Some(vocabulary.fingerprint()))?;
+            Ok((vocabulary, db))
+        },
+        || {
+            files[..ahead]
+                .par_iter()
+                .map(|p| {
+                    std::sync::Mutex::new(Some(ThermalFrame::load_limited(p, args.max_pixels)))
+                })
+                .collect::<Vec<_>>()
+        },
+    );
+    let (vocabulary, db) = loaded?;
     let spec = db.pipeline().cloned().ok_or_else(|| {
         Error::format(
             args.db.display().to_string(),
@@ -106,10 +126,17 @@ pub fn run(args: &Args) -> Result<bool> {
         writeln!(out, "{}", csv_header(args.top)).map_err(write_err)?;
     }
     let mut failed = 0usize;
-    for chunk in files.chunks(CHUNK) {
+    for (k, chunk) in files.chunks(CHUNK).enumerate() {
         let answers: Vec<Result<Answer>> = chunk
             .par_iter()
-            .map(|path| answer(&pipeline, &db, path, args.top, args.max_pixels))
+            .enumerate()
+            .map(|(i, path)| {
+                let frame = decoded
+                    .get(k * CHUNK + i)
+                    .and_then(|f| f.lock().ok()?.take())
+                    .unwrap_or_else(|| ThermalFrame::load_limited(path, args.max_pixels))?;
+                answer(&pipeline, &db, &frame, args.top)
+            })
             .collect();
         for (path, answer) in chunk.iter().zip(answers) {
             match answer {
@@ -145,16 +172,9 @@ pub fn run(args: &Args) -> Result<bool> {
     Ok(failed == 0)
 }
 
-/// Decodes, describes and queries one image.
-fn answer(
-    pipeline: &Pipeline,
-    db: &Database,
-    path: &Path,
-    top: usize,
-    max_pixels: u64,
-) -> Result<Answer> {
-    let frame = ThermalFrame::load_limited(path, max_pixels)?;
-    let d = pipeline.describe(&frame, Role::Query, false)?;
+/// Describes and queries one image.
+fn answer(pipeline: &Pipeline, db: &Database, frame: &ThermalFrame, top: usize) -> Result<Answer> {
+    let d = pipeline.describe(frame, Role::Query, false)?;
     let bow = d.bow.expect("the pipeline has a vocabulary");
     let results = db.query(&bow, top, None)?;
     Ok(Answer {
