@@ -38,7 +38,9 @@ const DB_CHECKSUM_LEN: usize = 8;
 
 /// Each input is tried as is (mostly stopped by the checksum) and again with its payload
 /// length field and checksum made consistent, so that mutations reach the parser behind them.
-/// A file that loads must re-encode to the same bytes and answer queries.
+/// A file that loads must re-encode to a file that loads to the same entries and labels and
+/// re-encodes to itself (not necessarily to the input's bytes: the manifest is JSON, read
+/// with any whitespace and key order, written in one form), and answer queries.
 pub fn database_load(data: &[u8]) {
     database_check(data);
     if data.len() >= DB_HEADER_LEN + DB_CHECKSUM_LEN {
@@ -57,7 +59,19 @@ fn database_check(data: &[u8]) {
         return;
     };
     let fingerprint = Database::fingerprint_of(data).expect("a loaded file has a valid header");
-    assert_eq!(db.to_bytes(fingerprint), data, "the format is canonical");
+    let bytes = db.to_bytes(fingerprint);
+    let again = Database::from_bytes(&bytes, None).expect("a re-encoded database loads");
+    assert_eq!(
+        again.to_bytes(fingerprint),
+        bytes,
+        "re-encoding is a fixed point"
+    );
+    let ids: Vec<_> = db.ids().collect();
+    assert_eq!(again.ids().collect::<Vec<_>>(), ids, "the same entries");
+    for &id in &ids {
+        assert_eq!(again.entry_bow(id), db.entry_bow(id), "entry {id}");
+        assert_eq!(again.label(id), db.label(id), "entry {id}");
+    }
     for id in db.ids().take(4) {
         let q = db.entry_bow(id).expect("listed entry").clone();
         let results = db
