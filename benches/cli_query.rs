@@ -90,7 +90,13 @@ fn bench(c: &mut Criterion) {
     let mut walls = Vec::new();
     let mut cpus = Vec::new();
     let (mut lib_wall, mut cmd_wall) = (Vec::new(), Vec::new());
-    for _ in 0..PAIRS {
+    // One pair in the test suite's smoke run of the bench (no `--bench`).
+    let pairs = if std::env::args().any(|a| a == "--bench") {
+        PAIRS
+    } else {
+        1
+    };
+    for _ in 0..pairs {
         let (t, c) = (Instant::now(), cpu_seconds(libc::RUSAGE_SELF));
         library();
         let (l, lc) = (
@@ -115,7 +121,7 @@ fn bench(c: &mut Criterion) {
     let (l, m) = (median(&mut lib_wall), median(&mut cmd_wall));
     let (ratio, cpu_ratio) = (median(&mut walls), median(&mut cpus));
     println!(
-        "batch of {} queries, {PAIRS} alternating pairs: library {:.3} s ({:.0} queries/s), \
+        "batch of {} queries, {pairs} alternating pairs: library {:.3} s ({:.0} queries/s), \
          tvpr query {:.3} s ({:.0} queries/s) (medians); the command's throughput is \
          {ratio:.3}x the library's (median of the pairs' wall-time ratios; range {:.3} to \
          {:.3}; target >= 0.9); CPU time ratio {cpu_ratio:.3}",

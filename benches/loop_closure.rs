@@ -41,7 +41,15 @@ use thermal_vpr::preprocess::{Preprocessor, Rescale};
 use thermal_vpr::vocabulary::Vocabulary;
 use thermal_vpr::{Extractor, Features, ThermalFrame};
 
-const STORED: usize = 10_000;
+/// Keyframes stored before the measured inserts: 10,000 under `cargo bench` (which passes
+/// `--bench`), 1,000 in the test suite's smoke run of the bench.
+fn stored() -> usize {
+    if std::env::args().any(|a| a == "--bench") {
+        10_000
+    } else {
+        1_000
+    }
+}
 const FEATURES: usize = 1000;
 
 fn data_dir() -> PathBuf {
@@ -118,12 +126,12 @@ fn synthetic(frames: &[Features], id: u64, rng: &mut Rng) -> KeyframeInput {
 }
 
 /// [`synthetic`], with the caller's covisibility graph when `graph` (a SLAM system's graph:
-/// the three keyframes before `id` that are present, i.e. ids below `STORED`, which stay in
+/// the three keyframes before `id` that are present, i.e. ids below [`stored`], which stay in
 /// the detector).
 fn keyframe(frames: &[Features], id: u64, rng: &mut Rng, graph: bool) -> KeyframeInput {
     let mut keyframe = synthetic(frames, id, rng);
     if graph {
-        let last = id.min(STORED as u64);
+        let last = id.min(stored() as u64);
         keyframe.covisible = Some((last.saturating_sub(3)..last).collect());
     }
     keyframe
@@ -137,7 +145,7 @@ fn filled(
 ) -> LoopDetector {
     let mut d = LoopDetector::new(voc.clone(), params).unwrap();
     let mut rng = Rng(1);
-    for id in 0..STORED as u64 {
+    for id in 0..stored() as u64 {
         d.insert(keyframe(frames, id, &mut rng, graph)).unwrap();
     }
     d
@@ -178,11 +186,11 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
             detector.len()
         );
         let mut rng = Rng(2);
-        let mut next_id = STORED as u64;
+        let mut next_id = stored() as u64;
         // Removal is not part of the figure, but its cost (compactions included) is reported
         // beside it, amortised over every removal of the run.
         let (mut removal_ns, mut removals) = (0u64, 0u64);
-        g.bench_function(format!("insert_and_detect/{name}/{STORED}"), |b| {
+        g.bench_function(format!("insert_and_detect/{name}/{}", stored()), |b| {
             b.iter_custom(|iters| {
                 let mut total = 0u64;
                 for _ in 0..iters {
@@ -218,7 +226,7 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
             });
             let (bow, _) =
                 voc.transform_with_direct_index(&keyframe.descriptors, detector.levels_up());
-            g.bench_function(format!("part/query_top50/{STORED}"), |b| {
+            g.bench_function(format!("part/query_top50/{}", stored()), |b| {
                 b.iter(|| {
                     detector
                         .database()

@@ -568,6 +568,18 @@ fn errors_name_the_path_and_say_what_the_file_is() {
     ));
     let m = load_err(&write("big.dbow3", &big));
     assert!(m.contains("QuickLZ packet 0 of 1"), "{m}");
+    // A small file that decompresses to far more than its node count needs (100 packets of
+    // 10,000 zeros) is refused before it is all decompressed.
+    let mut bomb = dbow3(&trained())[..13].to_vec();
+    bomb[8] = 1;
+    bomb.extend_from_slice(&100u32.to_le_bytes());
+    let zeros = quicklz::compress(&[0; 10_000], quicklz::CompressionLevel::Lvl3);
+    for _ in 0..100 {
+        bomb.extend_from_slice(&zeros);
+    }
+    assert!(bomb.len() < 100 * 10_000 / 10, "{} bytes", bomb.len());
+    let m = load_err(&write("bomb.dbow3", &bomb));
+    assert!(m.contains("decompress to more than"), "{m}");
     let mut d3 = dbow3(&trained());
     d3[13 + 16 + 24..13 + 16 + 28].copy_from_slice(&5i32.to_le_bytes());
     let m = load_err(&write("float.dbow3", &d3));

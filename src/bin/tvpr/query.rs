@@ -3,9 +3,9 @@
 //! options the database's manifest records.
 //!
 //! The vocabulary and the database are loaded once (while the other threads decode the first
-//! images); the images are described and queried in parallel (one image per thread at a time, as [`Database::query_batch`] does), in chunks so
-//! that memory stays bounded whatever the number of images, and one line per image is printed
-//! in the order given:
+//! images); the images are described and queried in parallel (one image per thread at a time,
+//! as [`Database::query_batch`] does), in chunks so that memory stays bounded whatever the
+//! number of images, and one line per image is printed in the order given:
 //! - text: `IMAGE  #ENTRY SCORE LABEL | #ENTRY SCORE LABEL | ...`;
 //! - `--json`: one JSON object per line (JSON Lines): `query`, `features`, `words` and
 //!   `results`, each result `rank`, `entry`, `score`, `common_words`, `image`;

@@ -24,6 +24,7 @@
 
 use super::super::Vocabulary;
 use super::builder::{self, Loc, NodeRecord, Params};
+use super::container::MAX_DECOMPRESSED;
 use super::format::DBOW3_MAGIC;
 use crate::error::{Error, Result};
 use crate::features::Descriptor;
@@ -102,7 +103,14 @@ fn decompress(bytes: &[u8], src: &str) -> Result<Vec<u8>> {
             ),
         ));
     }
-    let mut plain = Vec::with_capacity(HEADER_LEN + packets.min(1 << 16) * CHUNK as usize);
+    // The payload an ORB vocabulary of the header's node count takes at most (parameters,
+    // the node records, the word list of at most one word per node): a file that
+    // decompresses to more is no such vocabulary, so memory stays bounded by what the header
+    // claims (and by 4 GiB, as any decompression here).
+    let nnodes = u32::from_le_bytes(bytes[9..HEADER_LEN].try_into().expect("4")) as u64;
+    let most = (HEADER_LEN as u64 + 20 + nnodes.saturating_sub(1) * (ORB_NODE as u64 + 8))
+        .min(MAX_DECOMPRESSED);
+    let mut plain = Vec::with_capacity(bytes.len().min(most as usize));
     plain.extend_from_slice(&bytes[..HEADER_LEN]);
     for k in 0..packets {
         let at = r.pos;
@@ -121,6 +129,15 @@ fn decompress(bytes: &[u8], src: &str) -> Result<Vec<u8>> {
                 format!("QuickLZ packet {k} of {packets} does not decompress: {e}"),
             )
         })?;
+        if (plain.len() + chunk.len()) as u64 > most {
+            return Err(bad(
+                at,
+                format!(
+                    "the QuickLZ packets decompress to more than the {most} bytes a vocabulary \
+                     of {nnodes} nodes takes"
+                ),
+            ));
+        }
         plain.extend_from_slice(&chunk);
     }
     if r.remaining() != 0 {
