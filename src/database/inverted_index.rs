@@ -408,11 +408,14 @@ impl InvertedIndex {
             }
             sort_by_word(&mut batch, &mut scratch);
             let exact = batches == 0 && entries.peek().is_none();
-            // Room for the words of the batch up front: the list table and the word map grow
+            // Room for the batch's new words up front: the list table and the word map grow
             // once, not by doubling (rehashing and moving the lists each time).
-            let words = batch.chunk_by(|a, b| a.word == b.word).count();
-            self.lists.reserve(words);
-            self.words.reserve(words);
+            let new_words = batch
+                .chunk_by(|a, b| a.word == b.word)
+                .filter(|run| !self.words.contains_key(&run[0].word))
+                .count();
+            self.lists.reserve(new_words);
+            self.words.reserve(new_words);
             for run in batch.chunk_by(|a, b| a.word == b.word) {
                 let i = self.list_index(run[0].word);
                 let list = &mut self.lists[i];
