@@ -700,13 +700,8 @@ mod tests {
         // and some turn sparse again) and a few ids above 2^16 (the radix sort's second
         // digit), added to an index that already holds entries, in one batch and in many:
         // every list must equal the one push_entry builds, posting for posting.
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let mut next = || rng.next_u64();
         let value = |v: f64| if v > 0.9 { -(v as f32) } else { v as f32 };
         let entries: Vec<Vec<(WordId, f64)>> = (0..3000)
             .map(|k| {
