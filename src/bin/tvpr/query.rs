@@ -104,9 +104,7 @@ pub fn run(args: &Args) -> Result<bool> {
         || {
             files[..ahead]
                 .par_iter()
-                .map(|p| {
-                    std::sync::Mutex::new(Some(ThermalFrame::load_limited(p, args.max_pixels)))
-                })
+                .map(|p| ThermalFrame::load_limited(p, args.max_pixels))
                 .collect::<Vec<_>>()
         },
     );
@@ -126,15 +124,17 @@ pub fn run(args: &Args) -> Result<bool> {
         writeln!(out, "{}", csv_header(args.top)).map_err(write_err)?;
     }
     let mut failed = 0usize;
-    for (k, chunk) in files.chunks(CHUNK).enumerate() {
+    let mut decoded = decoded.into_iter();
+    for chunk in files.chunks(CHUNK) {
+        // The frames decoded ahead, for the first images of the first chunk.
+        let ahead: Vec<Option<Result<ThermalFrame>>> =
+            chunk.iter().map(|_| decoded.next()).collect();
         let answers: Vec<Result<Answer>> = chunk
             .par_iter()
-            .enumerate()
-            .map(|(i, path)| {
-                let frame = decoded
-                    .get(k * CHUNK + i)
-                    .and_then(|f| f.lock().ok()?.take())
-                    .unwrap_or_else(|| ThermalFrame::load_limited(path, args.max_pixels))?;
+            .zip(ahead)
+            .map(|(path, frame)| {
+                let frame =
+                    frame.unwrap_or_else(|| ThermalFrame::load_limited(path, args.max_pixels))?;
                 answer(&pipeline, &db, &frame, args.top)
             })
             .collect();
