@@ -78,14 +78,14 @@ impl Reader<'_> {
 /// decompresses each packet into a buffer of this size, so no valid file has larger ones).
 const CHUNK: u32 = 10_000;
 
-/// The uncompressed file image of a compressed DBoW3 file (`bytes`, flag 1): the 13-byte
-/// header, then the payload DBoW3's `toStream` compressed. After the header come a `u32`
-/// packet count and that many QuickLZ 1.5.0 packets (levels 1 and 3 are read; DBoW3's
+/// The uncompressed file image of a compressed DBoW3 file (`bytes`, flag 1, `nnodes` nodes in
+/// its header): the 13-byte header, then the payload DBoW3's `toStream` compressed. After
+/// the header come a `u32` packet count and that many QuickLZ 1.5.0 packets (levels 1 and 3 are read; DBoW3's
 /// bundled `quicklz.h` uses level 1, without a streaming buffer, so every packet stands
 /// alone), each holding at most [`CHUNK`] payload bytes; a packet's length is in its own
 /// header (byte 0 bit 1: a 9-byte header with `u32` compressed and decompressed sizes, else
 /// a 3-byte one with `u8` sizes). The file must end after the last packet.
-fn decompress(bytes: &[u8], src: &str) -> Result<Vec<u8>> {
+fn decompress(bytes: &[u8], nnodes: u64, src: &str) -> Result<Vec<u8>> {
     let bad = |at: usize, why: String| Error::format_at(src, format!("byte {at}"), why);
     let mut r = Reader {
         b: bytes,
@@ -107,7 +107,6 @@ fn decompress(bytes: &[u8], src: &str) -> Result<Vec<u8>> {
     // the node records, the word list of at most one word per node): a file that
     // decompresses to more is no such vocabulary, so memory stays bounded by what the header
     // claims (and by 4 GiB, as any decompression here).
-    let nnodes = u32::from_le_bytes(bytes[9..HEADER_LEN].try_into().expect("4")) as u64;
     let most = (HEADER_LEN as u64 + 20 + nnodes.saturating_sub(1) * (ORB_NODE as u64 + 8))
         .min(MAX_DECOMPRESSED);
     let mut plain = Vec::with_capacity(bytes.len().min(most as usize));
@@ -167,7 +166,7 @@ pub(crate) fn parse(bytes: &[u8], src: &str) -> Result<Vocabulary> {
         return Err(bad(8, format!("compressed flag {compressed}, not 0 or 1")));
     }
     if compressed == 1 {
-        let mut plain = decompress(bytes, src)?;
+        let mut plain = decompress(bytes, nnodes as u64, src)?;
         plain[8] = 0;
         return parse(&plain, &format!("{src} (decompressed)"));
     }
